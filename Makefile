@@ -1,0 +1,51 @@
+# orthosis-cli: reproduce the paper and test the tool.
+# Everything runs in a local virtual environment (.venv) that the targets create.
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= results
+ORTHOSIS := $(BIN)/orthosis
+
+.PHONY: all test lint format reproduce bench datasets clean venv
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check orthosis_cli tests benchmarks
+	$(BIN)/ruff format --check orthosis_cli tests benchmarks
+	$(BIN)/mypy
+
+format: $(STAMP)
+	$(BIN)/ruff format orthosis_cli tests benchmarks
+	$(BIN)/ruff check --fix orthosis_cli tests benchmarks
+
+# The main job: the paper's chain on the shipped defaults.  Outputs go to $(OUT)/.
+reproduce: $(STAMP)
+	mkdir -p $(OUT)
+	$(ORTHOSIS) assemble --shank configs/paper/shank.yaml --thigh-torso configs/paper/thigh_torso.yaml \
+	  --ankle configs/paper/ankle.yaml --config configs/paper/assemble.yaml --out $(OUT)/model.h5 --overwrite
+	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --json > $(OUT)/analyze_mbc.json
+	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --json > $(OUT)/analyze_lqr.json
+	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --set friction_mode=paper --json \
+	  > $(OUT)/analyze_mbc_table7_mode.json
+	$(BIN)/python -m orthosis_cli.report $(OUT) > $(OUT)/REPORT.md
+	@echo "wrote $(OUT)/REPORT.md"
+
+bench: $(STAMP)
+	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(OUT) .pytest_cache .mypy_cache .ruff_cache

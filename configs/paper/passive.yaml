@@ -1,0 +1,4 @@
+kind: orthosis/controller
+schema_version: 1
+type: passive
+description: "No actuator torque"

@@ -1,0 +1,3 @@
+from orthosis_cli.cli.app import main
+
+main()

@@ -1,0 +1,106 @@
+"""Load and save artefacts as typed objects: the Python API behind ``orthosis_cli.load``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from orthosis_cli import artefacts, config
+from orthosis_cli.errors import ArtefactError
+from orthosis_cli.model import Model, ModelParams
+
+MODEL_KIND = "orthosis/model"
+YAML_HEADER_KEYS = ("kind", "schema_version", "provenance")
+
+
+def read_model_params(path: str | Path, overrides: Sequence[str] = ()) -> ModelParams:
+    """Model parameters from a model YAML (hand-written or written by ``assemble``) or HDF5."""
+    p = Path(path)
+    if artefacts.is_hdf5(p):
+        with artefacts.open_h5(p, MODEL_KIND) as fh:
+            if "model_yaml" not in fh:
+                raise ArtefactError(f"{p}: model artefact has no /model_yaml dataset")
+            text = (
+                fh["model_yaml"][()].decode() if isinstance(fh["model_yaml"][()], bytes) else str(fh["model_yaml"][()])
+            )
+        import yaml
+
+        data = yaml.safe_load(text)
+    else:
+        data = artefacts.read_yaml_artefact(p, MODEL_KIND)
+    data = {k: v for k, v in data.items() if k not in YAML_HEADER_KEYS}
+    data = config.apply_overrides(data, overrides, str(p))
+    return config.from_mapping(ModelParams, data, str(p))
+
+
+def load_model(path: str | Path, overrides: Sequence[str] = ()) -> Model:
+    """A :class:`~orthosis_cli.model.Model` from a model artefact."""
+    from orthosis_cli.errors import ModelError
+
+    params = read_model_params(path, overrides)
+    try:
+        return Model(params)
+    except ModelError as exc:
+        raise ModelError(f"{path}: {exc}") from None
+
+
+def save_model(model: Model, path: str | Path, prov: artefacts.Provenance, overwrite: bool = False) -> Path:
+    """Write a model as YAML (hand-editable) or HDF5, by the suffix of ``path``."""
+    p = Path(path)
+    body = config.to_mapping(model.params)
+    if artefacts.is_hdf5(p):
+        import numpy as np
+
+        with artefacts.write_h5(p, prov, overwrite) as fh:
+            fh["model_yaml"] = model.to_yaml()
+            fh["phi"] = model.phi_full
+            fh["phi"].attrs["names"] = ",".join(PHI_NAMES)
+            se = model.params.standard_errors
+            if se is not None and se.phi is not None:
+                fh["phi_std"] = np.asarray(se.phi)
+        return p
+    return artefacts.write_yaml_artefact(p, prov, body, overwrite)
+
+
+PHI_NAMES = tuple(f"phi{i}" for i in range(1, 15))
+
+_LOADERS: dict[str, Callable[[Path], Any]] = {}
+
+
+def register(kind: str) -> Callable[[Callable[[Path], Any]], Callable[[Path], Any]]:
+    """Register the loader that :func:`load` uses for one artefact kind."""
+
+    def deco(fn: Callable[[Path], Any]) -> Callable[[Path], Any]:
+        _LOADERS[kind] = fn
+        return fn
+
+    return deco
+
+
+register(MODEL_KIND)(load_model)
+
+
+def _import_loaders() -> None:
+    # modules that register loaders for their own kinds
+    import importlib
+
+    for mod in ("orthosis_cli.control.controllers", "orthosis_cli.results"):
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:
+                raise
+
+
+def load(path: str | Path) -> Any:
+    """The typed object for any artefact, chosen by its ``kind``."""
+    p = Path(path)
+    _import_loaders()
+    kind = artefacts.artefact_kind(p)
+    if kind is None:
+        raise ArtefactError(f"{p}: has no 'kind'; load it with a specific loader (e.g. load_model)")
+    loader = _LOADERS.get(kind)
+    if loader is None:
+        return artefacts.describe(p)
+    return loader(p)

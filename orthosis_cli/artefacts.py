@@ -1,0 +1,257 @@
+"""Artefact files: kinds, schema versions, provenance and atomic writes.
+
+Two containers are used:
+
+* HDF5 for everything, with root attributes ``kind``, ``schema_version``,
+  ``created``, ``tool_version``, ``config`` (the resolved config as YAML text)
+  and ``inputs`` (JSON list of ``{"path", "sha256"}``).
+* YAML for small hand-editable artefacts (models, gains).  The same fields sit
+  under top-level ``kind``, ``schema_version`` and ``provenance`` keys; a
+  hand-written file may omit them.
+
+Writes go to a temporary file in the destination directory and are renamed into
+place only when complete, so a failed command never leaves a half-written
+output.  An existing output is refused unless ``overwrite`` is set.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from orthosis_cli import __version__
+from orthosis_cli.errors import ArtefactError, ConfigError, OutputExistsError
+
+SCHEMA_VERSION = 1
+
+#: every artefact kind this tool writes, with a one-line description
+KINDS: dict[str, str] = {
+    "orthosis/model": "triple-pendulum model (Table 6, ankle stiffness, assumptions)",
+    "orthosis/controller": "controller gains (mbc, linearized-mbc, linear, passive)",
+    "orthosis/ankle-params": "identified ankle stiffness (Eq. 8, Table 3)",
+    "orthosis/shank-params": "identified shank model (Eq. 9, Table 4)",
+    "orthosis/thigh-torso-params": "identified thigh-torso model (Eq. 10, Table 5)",
+    "orthosis/synthesis": "gain synthesis result with every start",
+    "orthosis/trajectory": "closed-loop simulation",
+    "orthosis/viability": "viability map over initial conditions",
+    "orthosis/rig-run": "run of the virtual rig",
+    "orthosis/dataset": "identification dataset",
+}
+
+HDF5_SUFFIXES = (".h5", ".hdf5")
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+def sha256_file(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+@dataclass
+class Provenance:
+    """Where an artefact came from."""
+
+    kind: str
+    config_yaml: str = ""
+    inputs: list[dict[str, str]] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+    created: str = field(default_factory=lambda: _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
+    tool_version: str = __version__
+    schema_version: int = SCHEMA_VERSION
+
+    @classmethod
+    def for_inputs(
+        cls, kind: str, inputs: Sequence[str | Path | None], config_yaml: str = "", **extra: Any
+    ) -> Provenance:
+        recs = [{"path": str(p), "sha256": sha256_file(p)} for p in inputs if p is not None]
+        return cls(kind=kind, config_yaml=config_yaml, inputs=recs, extra=dict(extra))
+
+    def as_attrs(self) -> dict[str, Any]:
+        attrs: dict[str, Any] = {
+            "kind": self.kind,
+            "schema_version": self.schema_version,
+            "created": self.created,
+            "tool_version": self.tool_version,
+            "config": self.config_yaml,
+            "inputs": json.dumps(self.inputs),
+        }
+        for k, v in self.extra.items():
+            attrs[k] = v if isinstance(v, (int, float, str)) else json.dumps(v)
+        return attrs
+
+    def as_yaml_header(self) -> dict[str, Any]:
+        prov: dict[str, Any] = {
+            "created": self.created,
+            "tool_version": self.tool_version,
+            "inputs": self.inputs,
+        }
+        if self.config_yaml:
+            prov["config"] = self.config_yaml
+        prov.update(self.extra)
+        return {"kind": self.kind, "schema_version": self.schema_version, "provenance": prov}
+
+
+def check_output(path: str | Path, overwrite: bool) -> Path:
+    """Refuse an existing output unless ``overwrite``; make sure the folder exists."""
+    p = Path(path)
+    if p.exists() and not overwrite:
+        raise OutputExistsError(f"{p}: output exists (pass --overwrite to replace it)")
+    if not p.parent.exists():
+        raise ConfigError(f"{p}: output folder {p.parent} does not exist")
+    return p
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; rename it into place on success."""
+    final = check_output(path, overwrite)
+    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        # re-check: another process may have created it meanwhile
+        if final.exists() and not overwrite:
+            raise OutputExistsError(f"{final}: output exists (pass --overwrite to replace it)")
+        os.replace(tmp_path, final)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def write_h5(path: str | Path, prov: Provenance, overwrite: bool = False) -> Iterator[Any]:
+    """Open a new HDF5 artefact for writing (atomically); root attrs are set first."""
+    import h5py
+
+    with atomic_path(path, overwrite) as tmp, h5py.File(tmp, "w") as fh:
+        for k, v in prov.as_attrs().items():
+            fh.attrs[k] = v
+        yield fh
+
+
+def write_text(path: str | Path, text: str, overwrite: bool = False) -> Path:
+    with atomic_path(path, overwrite) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def write_yaml_artefact(path: str | Path, prov: Provenance, body: dict[str, Any], overwrite: bool = False) -> Path:
+    doc = prov.as_yaml_header()
+    doc.update(body)
+    return write_text(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), overwrite)
+
+
+def is_hdf5(path: str | Path) -> bool:
+    return Path(path).suffix.lower() in HDF5_SUFFIXES
+
+
+def _check_kind(path: Path, found: str | None, version: Any, expected: str | Sequence[str] | None) -> None:
+    if expected is None:
+        return
+    allowed = [expected] if isinstance(expected, str) else list(expected)
+    if found is not None and found not in allowed:
+        raise ArtefactError(f"{path}: is a {found} artefact, expected {' or '.join(allowed)}")
+    if version is not None and int(version) > SCHEMA_VERSION:
+        raise ArtefactError(
+            f"{path}: schema_version {version} is newer than this tool supports ({SCHEMA_VERSION}); "
+            "upgrade orthosis-cli"
+        )
+
+
+@contextlib.contextmanager
+def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> Iterator[Any]:
+    """Open an HDF5 artefact for reading, checking its kind and schema version."""
+    import h5py
+
+    p = Path(path)
+    if not p.exists():
+        raise ArtefactError(f"{p}: file not found")
+    try:
+        fh = h5py.File(p, "r")
+    except OSError:
+        raise ArtefactError(f"{p}: not a readable HDF5 file (truncated or damaged?)") from None
+    try:
+        kind = fh.attrs.get("kind")
+        if kind is None:
+            raise ArtefactError(f"{p}: HDF5 file has no 'kind' attribute; not an orthosis-cli artefact")
+        _check_kind(p, str(kind), fh.attrs.get("schema_version"), expected)
+        yield fh
+    finally:
+        fh.close()
+
+
+def read_yaml_artefact(path: str | Path, expected: str | Sequence[str] | None = None) -> dict[str, Any]:
+    """Read a YAML artefact; strip and check its header.  The body is returned."""
+    from orthosis_cli.config import read_yaml
+
+    p = Path(path)
+    data = read_yaml(p)
+    kind = data.pop("kind", None)
+    version = data.pop("schema_version", None)
+    data.pop("provenance", None)
+    if kind is not None and not isinstance(kind, str):
+        raise ConfigError(f"{p}: kind: expected a string")
+    _check_kind(p, kind, version, expected)
+    return data
+
+
+def artefact_kind(path: str | Path) -> str | None:
+    """The declared kind of any artefact (None for a hand-written YAML without one)."""
+    p = Path(path)
+    if is_hdf5(p):
+        with open_h5(p) as fh:
+            return str(fh.attrs["kind"])
+    from orthosis_cli.config import read_yaml
+
+    kind = read_yaml(p).get("kind")
+    return str(kind) if kind is not None else None
+
+
+def describe(path: str | Path) -> dict[str, Any]:
+    """Kind, schema version, provenance and contents of an artefact (for ``info``)."""
+    p = Path(path)
+    if is_hdf5(p):
+        with open_h5(p) as fh:
+            attrs = {k: _plain(v) for k, v in fh.attrs.items()}
+            contents: dict[str, Any] = {}
+
+            def visit(name: str, obj: Any) -> None:
+                import h5py
+
+                if isinstance(obj, h5py.Dataset):
+                    contents["/" + name] = {"shape": list(obj.shape), "dtype": str(obj.dtype)}
+                else:
+                    contents["/" + name + "/"] = {"attrs": sorted(obj.attrs.keys())}
+
+            fh.visititems(visit)
+        if "inputs" in attrs and isinstance(attrs["inputs"], str):
+            attrs["inputs"] = json.loads(attrs["inputs"])
+        return {"path": str(p), "format": "hdf5", "attributes": attrs, "contents": contents}
+    from orthosis_cli.config import read_yaml
+
+    data = read_yaml(p)
+    header = {k: data.get(k) for k in ("kind", "schema_version", "provenance") if k in data}
+    body = {k: v for k, v in data.items() if k not in header}
+    return {"path": str(p), "format": "yaml", "attributes": header, "contents": sorted(body)}
+
+
+def _plain(v: Any) -> Any:
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    if isinstance(v, bytes):
+        return v.decode("utf-8", "replace")
+    return v

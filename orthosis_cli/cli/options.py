@@ -1,0 +1,89 @@
+"""Options shared by every command, defined once so they behave the same everywhere."""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from orthosis_cli.errors import OrthosisError
+
+ConfigOpt = Annotated[
+    Optional[Path], typer.Option("--config", "-c", help="YAML config for this command (defaults if omitted).")
+]
+OutOpt = Annotated[Path, typer.Option("--out", "-o", help="Output artefact (.h5, or .yaml where supported).")]
+OptOutOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Optional output artefact.")]
+OverwriteOpt = Annotated[bool, typer.Option("--overwrite", help="Replace an existing output.")]
+SetOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--set", help="Override one config value: dotted.key=value (repeatable, type-checked)."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print a machine-readable summary on stdout.")]
+DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks for errors.")]
+ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="Model artefact (YAML or HDF5).")]
+ControllerOpt = Annotated[Path, typer.Option("--controller", help="Controller gains artefact (YAML or HDF5).")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (results are reproducible for a given seed).")]
+WorkersOpt = Annotated[
+    Optional[int], typer.Option("--workers", "-j", min=1, help="Local worker processes (default: all cores).")
+]
+DaskOpt = Annotated[
+    Optional[str], typer.Option("--dask", help="Address of a running Dask scheduler (tcp://host:port).")
+]
+PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Also draw a figure to this PNG/PDF file.")]
+
+#: --debug given on the top-level command applies to all
+GLOBAL = {"debug": False}
+
+
+def overrides(values: Optional[list[str]]) -> list[str]:
+    return list(values or [])
+
+
+@contextmanager
+def cli_errors(debug: bool) -> Iterator[None]:
+    """Turn library errors into one ``error:`` line and an exit code; tracebacks only with --debug."""
+    debug = debug or GLOBAL["debug"]
+    try:
+        yield
+    except OrthosisError as exc:
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(exc.exit_code) from None
+    except KeyboardInterrupt:
+        typer.echo("error: interrupted", err=True)
+        raise typer.Exit(130) from None
+    except (typer.Exit, typer.Abort):
+        raise
+    except Exception as exc:  # a bug: still one line unless debugging
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"error: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", err=True)
+        raise typer.Exit(70) from None
+
+
+def emit_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
+    sys.stdout.flush()
+
+
+def _json_default(o: Any) -> Any:
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def progress(message: str) -> None:
+    """A progress line on stderr (stdout is kept for results)."""
+    typer.echo(message, err=True)
+
+
+Command = Callable[..., None]

@@ -1,0 +1,258 @@
+"""YAML -> validated parameter dataclasses, in one place.
+
+Every config section is a frozen dataclass.  :func:`from_mapping` builds one from
+a parsed YAML mapping and rejects unknown keys, missing keys and wrong types with
+a :class:`~orthosis_cli.errors.ConfigError` that names the file and the dotted
+key.  Range checks live in each dataclass's ``__post_init__`` and raise
+:class:`FieldError`; the loader adds the file and key prefix to the message.
+
+``--set dotted.key=value`` overrides go through :func:`apply_overrides` before
+validation, so an override is type-checked exactly like the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
+
+import yaml
+
+from orthosis_cli.errors import ConfigError
+
+T = TypeVar("T")
+
+
+class FieldError(ValueError):
+    """Raised by a dataclass ``__post_init__``; ``key`` is relative to that class."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+        self.message = message
+
+
+def require(cond: bool, key: str, message: str) -> None:
+    """Raise :class:`FieldError` for ``key`` unless ``cond`` holds."""
+    if not cond:
+        raise FieldError(key, message)
+
+
+def positive(value: float, key: str) -> None:
+    require(bool(math.isfinite(value) and value > 0), key, f"must be a positive number, got {value!r}")
+
+
+def non_negative(value: float, key: str) -> None:
+    require(bool(math.isfinite(value) and value >= 0), key, f"must be >= 0, got {value!r}")
+
+
+def finite(value: float, key: str) -> None:
+    require(bool(math.isfinite(value)), key, f"must be a finite number, got {value!r}")
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Parse a YAML file that must hold a mapping at its top level."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: file not found") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{p}: not valid YAML{where}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``dotted.key=value``; the value is parsed as a YAML scalar/list."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(f"--set {text!r}: expected dotted.key=value")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {text!r}: value is not valid YAML") from None
+    return key, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
+    """Return a copy of ``data`` with each ``dotted.key=value`` applied."""
+    out = _deepcopy(data)
+    for text in overrides:
+        key, value = parse_override(text)
+        node: dict[str, Any] = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = {}
+                node[part] = child
+            if not isinstance(child, dict):
+                raise ConfigError(f"{source}: --set {key}: {part!r} is not a section")
+            node = child
+        node[parts[-1]] = value
+    return out
+
+
+def _deepcopy(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _deepcopy(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_deepcopy(v) for v in obj]
+    return obj
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (list, tuple):
+        args = get_args(tp)
+        return f"a list of {_type_name(args[0])}" if args else "a list"
+    if tp is type(None):
+        return "null"
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is bool:
+        return "true/false"
+    if tp is str:
+        return "a string"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, where: str) -> Any:
+    origin = get_origin(tp)
+    if tp is Any:
+        return value
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(value, arg, where)
+            except ConfigError as exc:
+                errors.append(exc)
+        raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+    if origin is typing.Literal:
+        if value in get_args(tp):
+            return value
+        raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {_show(value)}")
+        if not math.isfinite(float(value)):
+            raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {_show(value)}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true/false, got {_show(value)}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {_show(value)}")
+        return value
+    if origin in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+        args = get_args(tp)
+        if origin is tuple and args and args[-1] is not Ellipsis:
+            if len(value) != len(args):
+                raise ConfigError(f"{where}: expected a list of {len(args)} items, got {len(value)}")
+            return tuple(_convert(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        item = args[0] if args else Any
+        conv = [_convert(v, item, f"{where}[{i}]") for i, v in enumerate(value)]
+        return tuple(conv) if origin is tuple else conv
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{where}: expected a mapping, got {_show(value)}")
+        return _build(tp, value, where)
+    raise TypeError(f"unsupported config type {tp!r}")  # programming error
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, (dict, list)):
+        return type(value).__name__
+    return f"{value!r}"
+
+
+def _build(cls: type[T], data: Mapping[str, Any], where: str) -> T:
+    hints = get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    prefix = where if where.endswith(" ") else f"{where}."
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        allowed = ", ".join(sorted(fields))
+        raise ConfigError(f"{prefix}{unknown[0]}: unknown key (expected one of: {allowed})")
+    kwargs: dict[str, Any] = {}
+    for name, f in fields.items():
+        key = f"{prefix}{name}"
+        if name in data:
+            kwargs[name] = _convert(data[name], hints[name], key)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{key}: missing required key")
+    try:
+        return cls(**kwargs)
+    except FieldError as exc:
+        raise ConfigError(f"{prefix}{exc.key}: {exc.message}") from None
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], source: str = "<config>") -> T:
+    """Build the dataclass ``cls`` from ``data``; errors name ``source`` and the key."""
+    return _build(cls, data, f"{source}: ")
+
+
+def load(cls: type[T], path: str | Path | None, overrides: Sequence[str] = (), *, ignore: Sequence[str] = ()) -> T:
+    """Load ``cls`` from a YAML file (or defaults when ``path`` is None).
+
+    ``ignore`` lists top-level keys that are not part of the schema (for example
+    ``kind`` and ``schema_version`` of hand-editable artefacts).
+    """
+    source = str(path) if path is not None else "<defaults>"
+    data = read_yaml(path) if path is not None else {}
+    data = {k: v for k, v in data.items() if k not in ignore}
+    data = apply_overrides(data, overrides, source)
+    return from_mapping(cls, data, source)
+
+
+def to_mapping(obj: Any) -> Any:
+    """Dataclass (nested) -> plain YAML-serialisable structure."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [to_mapping(v) for v in obj]
+    if isinstance(obj, float):
+        return float(obj)
+    return obj
+
+
+def dump_yaml(obj: Any) -> str:
+    """YAML text for a dataclass or mapping, keys in declaration order."""
+    return yaml.safe_dump(to_mapping(obj), sort_keys=False, default_flow_style=None)

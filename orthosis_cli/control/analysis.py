@@ -1,0 +1,61 @@
+"""Closed-loop analysis about upright: what ``orthosis analyze`` reports."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.control.controllers import Controller
+from orthosis_cli.control.linearize import linear_plant, nullspace_ratios
+from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective
+from orthosis_cli.model import Model
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class AnalyzeConfig:
+    """Objective weights/limits and how friction enters the linearisation."""
+
+    objective: ObjectiveConfig = ObjectiveConfig()
+    friction_mode: Literal["viscous", "smoothed", "paper"] = "viscous"
+
+
+@dataclass(frozen=True)
+class Analysis:
+    A: Array
+    eigenvalues: NDArray[Any]
+    P: Array
+    D: Array
+    terms: ObjectiveTerms
+    nullspace_ratios: tuple[float, float]
+    friction_mode: str
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(self.eigenvalues.real < 0))
+
+    def as_dict(self) -> dict[str, Any]:
+        eig = sorted(self.eigenvalues, key=lambda z: (z.real, z.imag))
+        return {
+            "A": self.A.tolist(),
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+            "P": self.P.tolist(),
+            "D": self.D.tolist(),
+            "J": self.terms.as_dict(),
+            "stable": self.stable,
+            "nullspace_ratios": list(self.nullspace_ratios),
+            "friction_mode": self.friction_mode,
+        }
+
+
+def analyze(model: Model, controller: Controller, cfg: AnalyzeConfig = AnalyzeConfig()) -> Analysis:
+    P, D = controller.jacobians()
+    plant = linear_plant(model, cfg.friction_mode)
+    A = plant.closed_loop(P, D)
+    eig = np.linalg.eigvals(A)
+    terms = objective(A, P, D, cfg.objective)
+    return Analysis(A, eig, P, D, terms, nullspace_ratios(model), cfg.friction_mode)

@@ -1,0 +1,160 @@
+r"""Closed-loop linearisation about upright at rest (Sect. 3.1, Appendix 2).
+
+The plant of Fig. 8 is the triple pendulum with the foot torque :math:`u_1 =
+-M_a`, the non-nominal damping and the controller on knee and hip.  About
+:math:`q_0` with :math:`\dot q = 0`:
+
+.. math::
+
+    A = \begin{bmatrix} 0 & I_3 \\ \hat K & \hat D \end{bmatrix},\quad
+    \hat K = M^{-1}\left(-\partial G/\partial q - k_a e_1 e_1^\top + B P\right),\quad
+    \hat D = M^{-1}\left(-F + B D\right)
+
+with :math:`B = [0; I_2]`, :math:`k_a = dM_a/d\theta` at the zero-moment angle,
+and :math:`F` the linearised friction.  Because :math:`A` is affine in
+:math:`P, D`, and those are affine in the MBC gains (Eq. 16), :math:`A` is
+affine in the gains: :class:`LinearPlant` is built once per model.
+
+How friction enters :math:`F` is a named choice (:data:`FRICTION_MODES`):
+
+``viscous`` (default)
+    ankle :math:`(d_{ap}+d_{ad})/2` (the switch sits at upright), knee and hip
+    :math:`d_k, d_h`.  Coulomb friction has no small-signal slope, so it is left out.
+``smoothed``
+    as ``viscous`` plus the slope of the smoothed Coulomb term,
+    :math:`c/(2w)` with the sgn width :math:`w`.
+``paper``
+    knee and hip damping :math:`c_k, c_h` in place of :math:`d_k, d_h`: what
+    Table 7's constant columns imply the paper did.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orthosis_cli.model import Q0, Model
+from orthosis_cli.model.friction import ankle_damping_coefficient
+
+Array = NDArray[Any]
+
+FRICTION_MODES = ("viscous", "smoothed", "paper")
+
+
+def linear_friction(model: Model, mode: str = "viscous") -> Array:
+    """Diagonal friction damping F (3x3) used in the linearisation."""
+    if mode not in FRICTION_MODES:
+        raise ValueError(f"friction mode must be one of {', '.join(FRICTION_MODES)}, got {mode!r}")
+    fr = model.params.friction
+    asm = model.params.assumptions
+    da = float(ankle_damping_coefficient(fr, asm, Q0[0], smooth=True))
+    if mode == "paper":
+        dk, dh = fr.knee_coulomb_nm, fr.hip_coulomb_nm
+    else:
+        dk, dh = fr.knee_viscous_nm_s_per_rad, fr.hip_viscous_nm_s_per_rad
+        if mode == "smoothed":
+            w = asm.sign_smoothing_rad_per_s
+            dk += fr.knee_coulomb_nm / (2.0 * w)
+            dh += fr.hip_coulomb_nm / (2.0 * w)
+    return np.diag([da, dk, dh])
+
+
+@dataclass(frozen=True)
+class LinearPlant:
+    """The open-loop pieces of A: ``Kq = M^-1(-dG/dq - k_a e1 e1^T)``, ``Kd = -M^-1 F``, ``B = M^-1[:, 1:]``."""
+
+    Minv: Array
+    Kq: Array
+    Kd: Array
+    B: Array
+    friction_mode: str
+
+    def closed_loop(self, P: ArrayLike, D: ArrayLike) -> Array:
+        """The 6x6 state matrix for controller Jacobians P, D (2x3 each, Eq. 20)."""
+        Pm = np.asarray(P, dtype=float)
+        Dm = np.asarray(D, dtype=float)
+        A = np.zeros((*Pm.shape[:-2], 6, 6))
+        A[..., :3, 3:] = np.eye(3)
+        A[..., 3:, :3] = self.Kq + self.B @ Pm
+        A[..., 3:, 3:] = self.Kd + self.B @ Dm
+        return A
+
+
+def linear_plant(model: Model, friction_mode: str = "viscous") -> LinearPlant:
+    M = model.mass_matrix(Q0)
+    Minv = np.linalg.inv(M)
+    stiff = np.zeros((3, 3))
+    stiff[0, 0] = float(model.ankle.torque_slope(Q0[0]))  # du1/dq1 = -k_a
+    Kq = Minv @ (-model.gravity_jacobian_upright() + stiff)
+    Kd = -Minv @ linear_friction(model, friction_mode)
+    return LinearPlant(Minv=Minv, Kq=Kq, Kd=Kd, B=Minv[:, 1:], friction_mode=friction_mode)
+
+
+@dataclass(frozen=True)
+class AffineClosedLoop:
+    r"""A(k) = A_0 + sum_i k_i A_i for the eight MBC gains, with P(k), D(k) alongside.
+
+    One objective evaluation is then a tensor contraction and one 6x6
+    eigenvalue problem (Appendix 2: the entries of :math:`\hat K, \hat D` are
+    affine in the gains).
+    """
+
+    A0: Array
+    Ak: Array
+    P0: Array
+    Pk: Array
+    D0: Array
+    Dk: Array
+
+    def matrices(self, k: ArrayLike) -> tuple[Array, Array, Array]:
+        kv = np.asarray(k, dtype=float)
+        A = self.A0 + np.tensordot(kv, self.Ak, 1)
+        P = self.P0 + np.tensordot(kv, self.Pk, 1)
+        D = self.D0 + np.tensordot(kv, self.Dk, 1)
+        return A, P, D
+
+
+def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop:
+    from orthosis_cli.control.controllers import mbc_basis
+
+    plant = linear_plant(model, friction_mode)
+    P0, Pk, D0, Dk = mbc_basis(model)
+    A0 = plant.closed_loop(P0, D0)
+    # A is affine in (P, D), so each gain's matrix is the response to its basis minus A0's P/D part
+    Z = np.zeros((2, 3))
+    Aplant = plant.closed_loop(Z, Z)
+    Ak = plant.closed_loop(Pk, Dk) - Aplant
+    return AffineClosedLoop(A0=A0, Ak=Ak, P0=P0, Pk=Pk, D0=D0, Dk=Dk)
+
+
+def table7(model: Model, friction_mode: str = "paper") -> dict[str, dict[str, float]]:
+    """Appendix 2 / Table 7: each entry of K-hat and D-hat as constant + gain multipliers."""
+    from orthosis_cli.control.controllers import MBC_GAIN_NAMES
+
+    aff = mbc_affine(model, friction_mode)
+    out: dict[str, dict[str, float]] = {}
+    for i in range(3):
+        for j in range(3):
+            for label, r, c in (("k", 3 + i, j), ("d", 3 + i, 3 + j)):
+                entry = {"constant": float(aff.A0[r, c])}
+                for n, name in enumerate(MBC_GAIN_NAMES):
+                    v = float(aff.Ak[n, r, c])
+                    if v != 0.0:
+                        entry[name] = v
+                out[f"{label}{i + 1}{j + 1}"] = entry
+    return out
+
+
+def nullspace_ratios(model: Model) -> tuple[float, float]:
+    r"""Appendix 1: velocity ratios :math:`\dot q_2/\dot q_1`, :math:`\dot q_3/\dot q_1` with L = L'' = 0 at upright."""
+    from orthosis_cli.model.pendulum import link_rows
+
+    p1, _, p3, _, p5, _ = model.geometry.phi
+    r_L = link_rows(model.geometry, Q0)
+    r_Lpp = model.g * np.array([p1, p3, p5])
+    n = np.cross(r_L, r_Lpp)  # link-velocity null vector (omega_1, omega_2, omega_3)
+    qd = np.array([n[0], n[1] - n[0], n[2] - n[1]])
+    return float(qd[1] / qd[0]), float(qd[2] / qd[0])

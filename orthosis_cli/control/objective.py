@@ -1,0 +1,107 @@
+r"""The pole-placement objective of Sect. 3.1 (Eq. 18-19), shared by ``analyze`` and ``synthesize``.
+
+.. math::
+
+    J = w_R \max_k |R_k^{-1}| + w_I \sum_k |I_k| + \mathcal{P}
+
+    \mathcal{P} = 10^9 \sum_k \langle R_k > 0\rangle (1 + R_k)
+      + 10^6 \sum_{jk} \langle |P_{jk}| > \bar P\rangle (1 + |P_{jk}|/\bar P)
+      + 10^6 \sum_{jk} \langle |D_{jk}| > \bar D\rangle (1 + |D_{jk}|/\bar D)
+
+where :math:`\lambda_k = R_k + i I_k` are the closed-loop eigenvalues and
+:math:`P, D` the controller Jacobians of Eq. 20.  The paper prints the limits
+one-sided; they bound gain magnitudes, so absolute values are used.  Limits are
+strict: a gain exactly at its limit is not penalised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orthosis_cli.config import positive
+
+Array = NDArray[Any]
+
+STABILITY_WEIGHT = 1e9
+GAIN_WEIGHT = 1e6
+#: |R| below this counts as on the imaginary axis (keeps J finite)
+_MIN_ABS_REAL = 1e-12
+
+
+@dataclass(frozen=True)
+class ObjectiveConfig:
+    """Weights and limits of Eq. 18-19 (paper: 10, 1, 100 Nm/rad, 10 Nm s/rad)."""
+
+    w_real: float = 10.0
+    w_imag: float = 1.0
+    p_limit_nm_per_rad: float = 100.0
+    d_limit_nm_s_per_rad: float = 10.0
+
+    def __post_init__(self) -> None:
+        positive(self.w_real, "w_real")
+        if not (self.w_imag >= 0):
+            from orthosis_cli.config import FieldError
+
+            raise FieldError("w_imag", f"must be >= 0, got {self.w_imag!r}")
+        positive(self.p_limit_nm_per_rad, "p_limit_nm_per_rad")
+        positive(self.d_limit_nm_s_per_rad, "d_limit_nm_s_per_rad")
+
+
+@dataclass(frozen=True)
+class ObjectiveTerms:
+    J: float
+    real_term: float
+    imag_term: float
+    stability_penalty: float
+    p_penalty: float
+    d_penalty: float
+
+    @property
+    def penalty(self) -> float:
+        return self.stability_penalty + self.p_penalty + self.d_penalty
+
+    @property
+    def feasible(self) -> bool:
+        return self.penalty == 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "J": self.J,
+            "real_term": self.real_term,
+            "imag_term": self.imag_term,
+            "penalty": self.penalty,
+            "stability_penalty": self.stability_penalty,
+            "p_penalty": self.p_penalty,
+            "d_penalty": self.d_penalty,
+        }
+
+
+def gain_penalties(P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> tuple[float, float]:
+    aP = np.abs(np.asarray(P, dtype=float))
+    aD = np.abs(np.asarray(D, dtype=float))
+    over_p = aP > cfg.p_limit_nm_per_rad
+    over_d = aD > cfg.d_limit_nm_s_per_rad
+    pp = GAIN_WEIGHT * float(np.sum(np.where(over_p, 1.0 + aP / cfg.p_limit_nm_per_rad, 0.0)))
+    pd = GAIN_WEIGHT * float(np.sum(np.where(over_d, 1.0 + aD / cfg.d_limit_nm_s_per_rad, 0.0)))
+    return pp, pd
+
+
+def objective_terms(eigenvalues: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> ObjectiveTerms:
+    lam = np.asarray(eigenvalues, dtype=complex)
+    R = lam.real
+    I = lam.imag  # noqa: E741 - the paper's symbol
+    real_term = cfg.w_real * float(np.max(1.0 / np.maximum(np.abs(R), _MIN_ABS_REAL)))
+    imag_term = cfg.w_imag * float(np.sum(np.abs(I)))
+    stab = STABILITY_WEIGHT * float(np.sum(np.where(R > 0, 1.0 + R, 0.0)))
+    pp, pd = gain_penalties(P, D, cfg)
+    J = real_term + imag_term + stab + pp + pd
+    return ObjectiveTerms(J, real_term, imag_term, stab, pp, pd)
+
+
+def objective(A: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> ObjectiveTerms:
+    """J for a closed-loop state matrix A and controller Jacobians P, D."""
+    return objective_terms(np.linalg.eigvals(np.asarray(A, dtype=float)), P, D, cfg)

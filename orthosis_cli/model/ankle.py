@@ -1,0 +1,94 @@
+r"""Prosthetic-foot stiffness (Sect. 2.3, Eq. 8) and its place in the joint frame.
+
+Eq. 8 as printed uses :math:`\theta_d` in both terms; Table 3 lists
+:math:`\theta_p`, and Appendix 2 is only reproduced with it in the plantarflexion
+term:
+
+.. math::
+
+    M_a(\theta) = (1 - S)\,k_p(\theta - \theta_p) + S\,k_d(\theta - \theta_d),
+    \qquad S = S_\beta(\theta - \theta_0) = \frac{1}{1 + e^{-(\theta-\theta_0)/\beta}}
+
+Upright (:math:`q_1 = \pi/2`) is the foot's zero-moment angle :math:`\theta^*`,
+so :math:`\theta = (q_1 - \pi/2) + \theta^*`.  The foot's torque on the shank is
+restoring: :math:`u_1 = -M_a(\theta)`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from orthosis_cli.errors import ModelError
+from orthosis_cli.model.params import AnkleStiffness
+from orthosis_cli.model.pendulum import as_array
+
+Array = NDArray[Any]
+
+
+def sigmoid(x: ArrayLike, width: float) -> Array:
+    """:math:`S_w(x) = 1 / (1 + e^{-x/w})`, overflow-safe."""
+    z = as_array(x) / width
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+def smooth_sign(x: ArrayLike, width: float) -> Array:
+    """The paper's sgn approximation :math:`2 S_w(x) - 1` (equal to tanh(x / 2w))."""
+    return np.tanh(0.5 * as_array(x) / width)
+
+
+def moment(p: AnkleStiffness, theta: ArrayLike) -> Array:
+    """:math:`M_a(\\theta)` of Eq. 8 (theta_p in the plantarflexion term), Nm."""
+    th = as_array(theta)
+    S = sigmoid(th - p.theta_0_rad, p.beta_rad)
+    return (1.0 - S) * p.k_p_nm_per_rad * (th - p.theta_p_rad) + S * p.k_d_nm_per_rad * (th - p.theta_d_rad)
+
+
+def stiffness(p: AnkleStiffness, theta: ArrayLike) -> Array:
+    """:math:`dM_a/d\\theta`, Nm/rad."""
+    th = as_array(theta)
+    S = sigmoid(th - p.theta_0_rad, p.beta_rad)
+    dS = S * (1.0 - S) / p.beta_rad
+    kp, kd = p.k_p_nm_per_rad, p.k_d_nm_per_rad
+    return (1.0 - S) * kp + S * kd + dS * (kd * (th - p.theta_d_rad) - kp * (th - p.theta_p_rad))
+
+
+def zero_moment_angle(p: AnkleStiffness) -> float:
+    """The angle :math:`\\theta^*` with :math:`M_a(\\theta^*) = 0` (upright stance)."""
+    lo = min(p.theta_p_rad, p.theta_d_rad, p.theta_0_rad) - 0.5
+    hi = max(p.theta_p_rad, p.theta_d_rad, p.theta_0_rad) + 0.5
+    grid = np.linspace(lo, hi, 2001)
+    vals = moment(p, grid)
+    sign_change = np.nonzero(np.diff(np.sign(vals)) != 0)[0]
+    if sign_change.size == 0:
+        raise ModelError("ankle_stiffness: Eq. 8 has no zero-moment angle near theta_p/theta_d; check the parameters")
+    i = int(sign_change[0])
+    root = brentq(lambda t: float(moment(p, t)), float(grid[i]), float(grid[i + 1]), xtol=1e-15, rtol=1e-15)
+    return float(root)
+
+
+class Ankle:
+    """The foot attached at the ankle joint: Eq. 8 expressed in terms of q_1."""
+
+    def __init__(self, params: AnkleStiffness) -> None:
+        self.params = params
+        self.theta_star = zero_moment_angle(params)
+        self.upright_stiffness = float(stiffness(params, self.theta_star))
+        if not (self.upright_stiffness > 0 and math.isfinite(self.upright_stiffness)):
+            raise ModelError("ankle_stiffness: the foot is not stiff at its zero-moment angle")
+
+    def angle(self, q1: ArrayLike) -> Array:
+        """Foot angle theta of Eq. 8 for ankle joint angle q_1."""
+        return as_array(q1) - math.pi / 2 + self.theta_star
+
+    def torque(self, q1: ArrayLike) -> Array:
+        """Torque the foot puts on the shank, :math:`u_1 = -M_a(\\theta)`, Nm."""
+        return -moment(self.params, self.angle(q1))
+
+    def torque_slope(self, q1: ArrayLike) -> Array:
+        """:math:`du_1/dq_1`, Nm/rad (negative: the foot is restoring)."""
+        return -stiffness(self.params, self.angle(q1))

@@ -1,0 +1,91 @@
+r"""The plant of Fig. 8: pendulum + prosthetic foot + non-nominal terms, driven at knee and hip.
+
+This is the one dynamics code path that ``simulate``, ``viability`` and the
+rig's device all step:
+
+.. math::
+
+    M(q)\ddot q + h(q, \dot q) + G(q) = [u_1(q_1), u_2, u_3]^\top - F(q, \dot q)
+
+with the foot torque :math:`u_1 = -M_a`, the actuator torques :math:`u_2, u_3`
+(optionally saturated) and the non-nominal terms :math:`F` of Eq. 12 acting
+against the motion.  Each term can be switched off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orthosis_cli.config import positive
+from orthosis_cli.model.friction import FrictionTerms
+from orthosis_cli.model.model import Model
+from orthosis_cli.model.pendulum import as_array, solve3
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class PlantOptions:
+    """Which parts of the plant are active; ``torque_limit_nm`` saturates the actuators."""
+
+    ankle_stiffness: bool = True
+    ankle_damping: bool = True
+    viscous: bool = True
+    coulomb: bool = True
+    bias: bool = True
+    torque_limit_nm: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.torque_limit_nm is not None:
+            positive(self.torque_limit_nm, "torque_limit_nm")
+
+    @property
+    def friction_terms(self) -> FrictionTerms:
+        return FrictionTerms(
+            ankle_damping=self.ankle_damping, viscous=self.viscous, coulomb=self.coulomb, bias=self.bias
+        )
+
+    @classmethod
+    def frictionless(cls) -> PlantOptions:
+        return cls(ankle_damping=False, viscous=False, coulomb=False, bias=False)
+
+
+class Plant:
+    """Forward dynamics of the orthosis-dummy system for given actuator torques."""
+
+    def __init__(self, model: Model, options: PlantOptions = PlantOptions()) -> None:
+        self.model = model
+        self.options = options
+        self._terms = options.friction_terms
+
+    def actuator_torques(self, u_act: ArrayLike) -> Array:
+        """Actuator torques after saturation, shape (..., 2)."""
+        u = as_array(u_act)
+        lim = self.options.torque_limit_nm
+        return np.clip(u, -lim, lim) if lim is not None else u
+
+    def ankle_torque(self, q: ArrayLike) -> Array:
+        """Torque of the foot's stiffness on the shank (Nm); zero when switched off."""
+        q1 = as_array(q)[..., 0]
+        if not self.options.ankle_stiffness:
+            return np.zeros_like(q1)
+        return self.model.ankle_torque(q1)
+
+    def friction(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        return self.model.nonnominal_torque(q, qd, self._terms, smooth=True)
+
+    def applied_torques(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
+        """[u_1, u_2, u_3]: foot torque and (saturated) actuator torques, shape (..., 3)."""
+        u = self.actuator_torques(u_act)
+        u1 = self.ankle_torque(q)
+        return np.concatenate([u1[..., None], u], axis=-1)
+
+    def accel(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
+        """Joint accelerations (..., 3) for state (q, qd) and actuator torques [u_2, u_3]."""
+        m = self.model
+        rhs = self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
+        return solve3(m.mass_matrix(q), rhs)

@@ -1,0 +1,160 @@
+"""One executor abstraction for every batch job: in-process, local processes, or a Dask cluster.
+
+Jobs are pure functions of their inputs (seeds travel with the inputs), so the
+results do not depend on which executor ran them or in what order tasks
+finished.  :meth:`Executor.imap_unordered` yields ``(index, result)`` pairs as
+tasks finish; callers put them back in order.
+
+Functions and inputs must be picklable (module-level functions and plain data).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any, Protocol, TypeVar
+
+from orthosis_cli.errors import ConfigError
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+class Executor(Protocol):
+    #: number of tasks that can run at once
+    workers: int
+    description: str
+
+    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]: ...
+
+    def close(self) -> None: ...
+
+    def __enter__(self) -> Executor: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _Base:
+    workers = 1
+    description = ""
+
+    def __enter__(self) -> Any:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        return None
+
+
+class SerialExecutor(_Base):
+    """Runs tasks in this process, in order (``--workers 1``)."""
+
+    def __init__(self) -> None:
+        self.workers = 1
+        self.description = "1 process (in-process)"
+
+    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        for i, item in enumerate(items):
+            yield i, fn(item)
+
+
+class LocalExecutor(_Base):
+    """A pool of local worker processes; at most ``2 * workers`` tasks are in flight."""
+
+    def __init__(self, workers: int) -> None:
+        import multiprocessing as mp
+
+        self.workers = workers
+        self.description = f"{workers} local processes"
+        # spawn: workers never inherit locks or open HDF5 handles from the parent
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+
+    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        pending: dict[Future[R], int] = {}
+        it = iter(enumerate(items))
+        limit = 2 * self.workers
+
+        def fill() -> None:
+            while len(pending) < limit:
+                try:
+                    i, item = next(it)
+                except StopIteration:
+                    return
+                pending[self._pool.submit(fn, item)] = i
+
+        fill()
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i = pending.pop(fut)
+                    yield i, fut.result()
+                fill()
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(_Base):
+    """Tasks on an existing Dask cluster through ``dask.distributed``."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError("--dask needs dask.distributed: pip install 'orthosis-cli[cluster]'") from None
+        try:
+            self._client = Client(address, timeout="10s")
+        except OSError as exc:
+            raise ConfigError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+        info = self._client.scheduler_info()
+        nthreads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
+        self.workers = max(1, nthreads)
+        self.description = f"Dask cluster at {address} ({self.workers} threads)"
+
+    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        from distributed import as_completed
+
+        futures = self._client.map(fn, list(items), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures):
+                yield index[fut.key], fut.result()
+        finally:
+            self._client.cancel(futures)
+
+    def close(self) -> None:
+        self._client.close()
+
+
+def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
+    """The executor for ``--workers N`` / ``--dask ADDRESS`` (Dask wins when given)."""
+    if dask:
+        return DaskExecutor(dask)
+    n = default_workers() if workers is None else workers
+    if n < 1:
+        raise ConfigError(f"--workers: expected at least 1, got {n}")
+    if n == 1:
+        return SerialExecutor()
+    return LocalExecutor(n)
+
+
+def ordered(results: Iterator[tuple[int, R]], n: int) -> list[R]:
+    """Collect ``(index, result)`` pairs into a list in index order."""
+    out: list[Any] = [None] * n
+    for i, r in results:
+        out[i] = r
+    return out

@@ -1,0 +1,78 @@
+"""``python -m orthosis_cli.report RESULTS_DIR``: the reproduction report as Markdown.
+
+Every number printed here is read from the artefacts that ``make reproduce``
+wrote, or computed by the model code; none is typed in.  The paper's values
+appear beside them for comparison only.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from orthosis_cli.api import load_model
+from orthosis_cli.control.controllers import mbc_basis
+from orthosis_cli.control.linearize import nullspace_ratios
+
+
+def _fmt_eigs(eigs: list[list[float]]) -> str:
+    return ", ".join(f"{re:.3f}{im:+.3f}i" if abs(im) > 1e-9 else f"{re:.3f}" for re, im in eigs)
+
+
+def section_model(out: Path) -> list[str]:
+    m = load_model(out / "model.h5")
+    lines = ["## Model (Eq. 11, Table 6)", "", "| parameter | assembled |", "| --- | --- |"]
+    for i, v in enumerate(m.phi_full, start=1):
+        lines.append(f"| Phi_{i} | {v:.5g} |")
+    P0, Pk, _, Dk = mbc_basis(m)
+    lines += [
+        "",
+        "## Eq. 16 coefficients from the model",
+        "",
+        f"- dL'/dq at upright: {', '.join(f'{v:.2f}' for v in Pk[1, 0])} (paper 65, 37, 12)",
+        f"- gravity-compensation slopes of G2: {', '.join(f'{v:.2f}' for v in P0[0])} (paper -37, -37, -12)",
+        f"- dL/dqdot at upright: {', '.join(f'{v:.3f}' for v in Dk[0, 0])} (paper 4.9, 2.9, 1.0)",
+        f"- ankle zero-moment angle theta* = {m.ankle.theta_star:.5f} rad, "
+        f"stiffness there {m.ankle.upright_stiffness:.2f} Nm/rad",
+    ]
+    r2, r3 = nullspace_ratios(m)
+    lines += ["", f"Appendix 1 null-space ratios: qd2/qd1 = {r2:.4f}, qd3/qd1 = {r3:.4f} (paper -2.3243, 1.7993)"]
+    return lines
+
+
+def section_analyze(out: Path) -> list[str]:
+    lines = ["", "## Closed-loop linearisation (`orthosis analyze`)", ""]
+    lines += ["| controller | friction mode | J | stable | eigenvalues |", "| --- | --- | --- | --- | --- |"]
+    for name in ("analyze_mbc", "analyze_mbc_table7_mode", "analyze_lqr"):
+        f = out / f"{name}.json"
+        if not f.exists():
+            continue
+        d = json.loads(f.read_text())
+        lines.append(
+            f"| {name.removeprefix('analyze_')} | {d['friction_mode']} | {d['J']['J']:.3f} | {d['stable']} | "
+            f"{_fmt_eigs(d['eigenvalues'])} |"
+        )
+    lines += [
+        "",
+        "Paper (Appendix 2): -49.60, -44.12, -35.88, -2.792, -2.786±0.205i, J about 4.0. "
+        "Its printed gains are rounded, so eigenvalues from them differ (see README).",
+    ]
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    out = Path(args[0] if args else "results")
+    lines = ["# orthosis-cli reproduction report", "", f"Artefacts in `{out}/`.", ""]
+    lines += section_model(out)
+    lines += section_analyze(out)
+    np.set_printoptions(precision=4)
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
