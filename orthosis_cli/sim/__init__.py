@@ -1,0 +1,1 @@
+"""Closed-loop simulation (Sect. 4): integrator, metrics, crouch-to-stand and viability maps."""
