@@ -164,7 +164,7 @@ def _check_kind(path: Path, found: str | None, version: Any, expected: str | Seq
         return
     allowed = [expected] if isinstance(expected, str) else list(expected)
     if found is not None and found not in allowed:
-        raise ArtefactError(f"{path}: is a {found} artefact, expected {' or '.join(allowed)}")
+        raise ArtefactError(f"{path}: is of kind {found}, expected {' or '.join(allowed)}")
     if version is not None and int(version) > SCHEMA_VERSION:
         raise ArtefactError(
             f"{path}: schema_version {version} is newer than this tool supports ({SCHEMA_VERSION}); "

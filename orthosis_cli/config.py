@@ -235,7 +235,7 @@ def load(cls: type[T], path: str | Path | None, overrides: Sequence[str] = (), *
     ``ignore`` lists top-level keys that are not part of the schema (for example
     ``kind`` and ``schema_version`` of hand-editable artefacts).
     """
-    source = str(path) if path is not None else "<defaults>"
+    source = str(path) if path is not None else "--set"
     data = read_yaml(path) if path is not None else {}
     data = {k: v for k, v in data.items() if k not in ignore}
     data = apply_overrides(data, overrides, source)
