@@ -27,3 +27,25 @@ def test_analyze_json_has_the_documented_keys(paper_dir: Path) -> None:
     assert {"A", "eigenvalues", "P", "D", "J", "stable", "nullspace_ratios"} <= set(d)
     assert len(d["A"]) == 6 and len(d["eigenvalues"]) == 6
     assert d["stable"] is True
+
+
+def test_cli_start_up_imports_no_numerical_libraries() -> None:
+    """Heavy imports live inside command bodies, so `orthosis --help` starts fast."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, orthosis_cli.cli.app\n"
+        "print(','.join(m for m in ('numpy', 'scipy', 'h5py', 'matplotlib', 'can') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == ""
+
+
+def test_python_dash_m_runs_the_same_app() -> None:
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "orthosis_cli", "--version"], capture_output=True, text=True)
+    assert res.returncode == 0
+    assert __version__ in res.stdout
