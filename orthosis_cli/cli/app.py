@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from orthosis_cli import __version__
-from orthosis_cli.cli import analyze, assemble, info
+from orthosis_cli.cli import analyze, assemble, identify_ankle, identify_shank, identify_thigh_torso, info
 from orthosis_cli.cli.options import GLOBAL
 
 app = typer.Typer(
@@ -38,6 +38,9 @@ def _root(
 app.command("assemble")(assemble.main)
 app.command("analyze")(analyze.main)
 app.command("info")(info.main)
+app.command("identify-ankle")(identify_ankle.main)
+app.command("identify-shank")(identify_shank.main)
+app.command("identify-thigh-torso")(identify_thigh_torso.main)
 
 
 def main() -> None:

@@ -18,11 +18,15 @@ from orthosis_cli.model.params import AnkleStiffness, Assumptions, Links
 T = TypeVar("T")
 
 
+#: fields that describe a parameter set rather than being one of its estimated parameters
+_NOT_PARAMETERS = ("standard_errors", "rms_nm", "description", "damping_threshold_rad")
+
+
 def _check_se(obj: Any) -> None:
     se = obj.standard_errors
     if se is None:
         return
-    n = len([f for f in dataclasses.fields(obj) if f.name not in ("standard_errors", "rms_nm", "description")])
+    n = len([f for f in dataclasses.fields(obj) if f.name not in _NOT_PARAMETERS])
     if len(se) != n:
         raise FieldError("standard_errors", f"expected {n} values (one per parameter), got {len(se)}")
     for v in se:
@@ -56,12 +60,16 @@ class ShankParams:
     standard_errors: list[float] | None = None
     rms_nm: float | None = None
     description: str = ""
+    #: the switch q_r between d_ap and d_ad, relative to upright (q_r - pi/2), when known
+    damping_threshold_rad: float | None = None
 
     def __post_init__(self) -> None:
         finite(self.mass_moment_kg_m, "mass_moment_kg_m")
         positive(self.inertia_kg_m2, "inertia_kg_m2")
         non_negative(self.plantar_damping_nm_s_per_rad, "plantar_damping_nm_s_per_rad")
         non_negative(self.dorsi_damping_nm_s_per_rad, "dorsi_damping_nm_s_per_rad")
+        if self.damping_threshold_rad is not None:
+            finite(self.damping_threshold_rad, "damping_threshold_rad")
         _check_se(self)
 
 

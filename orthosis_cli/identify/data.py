@@ -1,0 +1,279 @@
+"""Identification datasets: reading (HDF5 or CSV) and validation with clear errors.
+
+Three experiments (Sect. 2.3-2.5), one layout each (see docs/identification.md):
+
+* ``ankle-load``: settled moment-displacement pairs of the foot (Eq. 8);
+* ``shank-release``: free responses of the foot-shank pendulum after a cable cut (Eq. 9);
+* ``thigh-torso-excitation``: the upside-down double pendulum under excitation torques (Eq. 10).
+
+HDF5 files are ``orthosis/dataset`` artefacts with a root attribute ``experiment``.
+CSV files have a header row; the columns are listed in :data:`CSV_COLUMNS`.
+Everything is SI: radians, Nm, seconds.  Every check raises
+:class:`~orthosis_cli.errors.DataError` with one line naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.errors import DataError
+
+Array = NDArray[Any]
+
+DATASET_KIND = "orthosis/dataset"
+EXPERIMENTS = ("ankle-load", "shank-release", "thigh-torso-excitation")
+
+#: required (and optional) CSV columns per experiment
+CSV_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "ankle-load": (("moment_nm", "angle_rad"), ("direction",)),
+    "shank-release": (("trial", "t_s", "angle_rad"), ("release_time_s",)),
+    "thigh-torso-excitation": (("t_s", "thigh_rad", "hip_rad", "knee_torque_nm", "hip_torque_nm"), ()),
+}
+
+
+@dataclass(frozen=True)
+class AnkleData:
+    """Settled ankle moment (Nm) and foot angle theta (rad), with the sweep direction (+1/-1)."""
+
+    moment: Array
+    angle: Array
+    direction: Array
+    source: str
+
+
+@dataclass(frozen=True)
+class ShankTrial:
+    """One free response: time (s), foot angle theta (rad), the cut time and the initial direction."""
+
+    name: str
+    t: Array
+    angle: Array
+    release_time: float
+    direction: int
+
+
+@dataclass(frozen=True)
+class ShankData:
+    trials: tuple[ShankTrial, ...]
+    source: str
+
+
+@dataclass(frozen=True)
+class ThighTorsoData:
+    """Time (s), [thigh from horizontal, hip] (rad) and applied [knee, hip] torque (Nm)."""
+
+    t: Array
+    q: Array
+    u: Array
+    source: str
+
+
+# -- checks ------------------------------------------------------------------------------------
+
+
+def check_finite(src: str, name: str, a: Array) -> None:
+    bad = ~np.isfinite(a)
+    if bad.any():
+        idx = int(np.flatnonzero(bad.reshape(-1))[0])
+        what = "NaN" if np.isnan(a.reshape(-1)[idx]) else "inf"
+        raise DataError(f"{src}: {name} has {int(bad.sum())} non-finite value(s) ({what} at index {idx})")
+
+
+def check_time(src: str, name: str, t: Array) -> None:
+    d = np.diff(t)
+    if (d <= 0).any():
+        i = int(np.flatnonzero(d <= 0)[0])
+        raise DataError(
+            f"{src}: {name} is not strictly increasing (t[{i + 1}] = {t[i + 1]:.6g} s after t[{i}] = {t[i]:.6g} s)"
+        )
+
+
+def check_count(src: str, name: str, n: int, minimum: int, why: str) -> None:
+    if n < minimum:
+        raise DataError(f"{src}: {name} has {n} samples, at least {minimum} are needed {why}")
+
+
+def check_radians(src: str, name: str, a: Array, max_span_rad: float) -> None:
+    """Reject angles that look like degrees: any |angle| > 2 pi, or a span wider than the experiment allows."""
+    peak = float(np.max(np.abs(a))) if a.size else 0.0
+    span = float(np.ptp(a)) if a.size else 0.0
+    if peak > 2 * math.pi:
+        raise DataError(f"{src}: {name} reaches {peak:.4g}, beyond 2*pi: angles must be radians (degrees given?)")
+    if span > max_span_rad:
+        raise DataError(
+            f"{src}: {name} spans {span:.4g} rad, more than max_angle_span_rad = {max_span_rad:.4g} for this "
+            "experiment: angles must be radians (degrees given?)"
+        )
+
+
+# -- readers -----------------------------------------------------------------------------------
+
+
+def _is_csv(path: Path) -> bool:
+    return path.suffix.lower() in (".csv", ".txt")
+
+
+def _read_csv(path: Path, experiment: str) -> dict[str, Array]:
+    required, optional = CSV_COLUMNS[experiment]
+    if not path.exists():
+        raise DataError(f"{path}: file not found")
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        raise DataError(f"{path}: empty CSV file (a header row {','.join(required)} is required)")
+    header = [h.strip() for h in rows[0]]
+    for col in required:
+        if col not in header:
+            raise DataError(
+                f"{path}: missing column '{col}' ({experiment} CSV needs {','.join(required)}; "
+                f"found {','.join(header)})"
+            )
+    wanted = [c for c in (*required, *optional) if c in header]
+    cols: dict[str, list[float]] = {c: [] for c in wanted}
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise DataError(f"{path}: line {lineno} has {len(row)} fields, the header has {len(header)}")
+        for c in wanted:
+            cell = row[header.index(c)].strip()
+            try:
+                cols[c].append(float(cell))
+            except ValueError:
+                raise DataError(f"{path}: line {lineno}, column '{c}': '{cell}' is not a number") from None
+    return {c: np.asarray(v, dtype=float) for c, v in cols.items()}
+
+
+def _open_dataset(path: Path, experiment: str) -> Any:
+    from orthosis_cli import artefacts
+    from orthosis_cli.errors import ArtefactError
+
+    cm = artefacts.open_h5(path, DATASET_KIND)
+    fh = cm.__enter__()
+    found = fh.attrs.get("experiment")
+    found = found.decode() if isinstance(found, bytes) else found
+    if found != experiment:
+        cm.__exit__(None, None, None)
+        raise ArtefactError(f"{path}: dataset is a '{found}' experiment, expected '{experiment}'")
+    return cm, fh
+
+
+def _h5_array(path: Path, fh: Any, name: str) -> Array:
+    if name not in fh:
+        raise DataError(f"{path}: missing dataset /{name}")
+    return np.asarray(fh[name][()], dtype=float)
+
+
+def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points: int = 8) -> AnkleData:
+    """Read and check an ankle-load dataset (Sect. 2.3)."""
+    p = Path(path)
+    src = str(p)
+    if _is_csv(p):
+        cols = _read_csv(p, "ankle-load")
+        moment, angle = cols["moment_nm"], cols["angle_rad"]
+        direction = cols.get("direction", np.sign(moment))
+    else:
+        cm, fh = _open_dataset(p, "ankle-load")
+        try:
+            moment = _h5_array(p, fh, "moment_nm")
+            angle = _h5_array(p, fh, "angle_rad")
+            direction = _h5_array(p, fh, "direction") if "direction" in fh else np.sign(moment)
+        finally:
+            cm.__exit__(None, None, None)
+    if moment.shape != angle.shape or moment.ndim != 1:
+        raise DataError(f"{src}: moment_nm {moment.shape} and angle_rad {angle.shape} must be 1-D of equal length")
+    check_finite(src, "moment_nm", moment)
+    check_finite(src, "angle_rad", angle)
+    check_count(src, "ankle-load", moment.size, min_points, "to fit the six parameters of Eq. 8")
+    check_radians(src, "angle_rad", angle, max_angle_span_rad)
+    return AnkleData(moment=moment, angle=angle, direction=np.asarray(direction).astype(int), source=src)
+
+
+def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples: int = 20) -> ShankData:
+    """Read and check a shank-release dataset (Sect. 2.4): one or more trials."""
+    p = Path(path)
+    src = str(p)
+    raw: list[tuple[str, Array, Array, float | None, int]] = []
+    if _is_csv(p):
+        cols = _read_csv(p, "shank-release")
+        check_finite(src, "trial", cols["trial"])
+        for k in np.unique(cols["trial"]):
+            sel = cols["trial"] == k
+            rel = cols["release_time_s"][sel][0] if "release_time_s" in cols else None
+            ang = cols["angle_rad"][sel]
+            raw.append((f"{int(k)}", cols["t_s"][sel], ang, rel, 0))
+    else:
+        cm, fh = _open_dataset(p, "shank-release")
+        try:
+            if "trials" not in fh or len(fh["trials"]) == 0:
+                raise DataError(f"{p}: missing group /trials (one subgroup per release trial)")
+            for name in sorted(fh["trials"], key=lambda s: (len(s), s)):
+                g = fh["trials"][name]
+                for d in ("t_s", "angle_rad"):
+                    if d not in g:
+                        raise DataError(f"{p}: missing dataset /trials/{name}/{d}")
+                rel = g.attrs.get("release_time_s")
+                raw.append(
+                    (
+                        name,
+                        np.asarray(g["t_s"][()], dtype=float),
+                        np.asarray(g["angle_rad"][()], dtype=float),
+                        float(rel) if rel is not None else None,
+                        int(g.attrs.get("direction", 0)),
+                    )
+                )
+        finally:
+            cm.__exit__(None, None, None)
+    trials = []
+    for name, t, ang, rel, direction in raw:
+        where = f"trial {name}"
+        if t.shape != ang.shape or t.ndim != 1:
+            raise DataError(f"{src}: {where}: t_s {t.shape} and angle_rad {ang.shape} must be 1-D of equal length")
+        check_finite(src, f"{where} t_s", t)
+        check_finite(src, f"{where} angle_rad", ang)
+        check_count(src, where, t.size, min_samples, "for the smoothing spline")
+        check_time(src, f"{where} t_s", t)
+        check_radians(src, f"{where} angle_rad", ang, max_angle_span_rad)
+        release = float(t[0]) if rel is None else rel
+        if not math.isfinite(release):
+            raise DataError(f"{src}: {where}: release_time_s is not finite")
+        if direction == 0:
+            direction = 1 if ang[t >= release][:1].mean() > np.median(ang) else -1
+        trials.append(ShankTrial(name=name, t=t, angle=ang, release_time=release, direction=direction))
+    return ShankData(trials=tuple(trials), source=src)
+
+
+def read_thigh_torso(path: str | Path, *, max_angle_span_rad: float = math.pi, min_samples: int = 20) -> ThighTorsoData:
+    """Read and check a thigh-torso-excitation dataset (Sect. 2.5)."""
+    p = Path(path)
+    src = str(p)
+    if _is_csv(p):
+        cols = _read_csv(p, "thigh-torso-excitation")
+        t = cols["t_s"]
+        q = np.stack([cols["thigh_rad"], cols["hip_rad"]], axis=-1)
+        u = np.stack([cols["knee_torque_nm"], cols["hip_torque_nm"]], axis=-1)
+    else:
+        cm, fh = _open_dataset(p, "thigh-torso-excitation")
+        try:
+            t = _h5_array(p, fh, "t_s")
+            q = _h5_array(p, fh, "q_rad")
+            u = _h5_array(p, fh, "u_nm")
+        finally:
+            cm.__exit__(None, None, None)
+    if t.ndim != 1 or q.shape != (t.size, 2) or u.shape != (t.size, 2):
+        raise DataError(f"{src}: expected t_s (N,), q_rad (N, 2), u_nm (N, 2); got {t.shape}, {q.shape}, {u.shape}")
+    check_finite(src, "t_s", t)
+    check_finite(src, "q_rad", q)
+    check_finite(src, "u_nm", u)
+    check_count(src, "thigh-torso-excitation", t.size, min_samples, "for the smoothing spline")
+    check_time(src, "t_s", t)
+    check_radians(src, "thigh angle (q_rad[:, 0])", q[:, 0], max_angle_span_rad)
+    check_radians(src, "hip angle (q_rad[:, 1])", q[:, 1], max_angle_span_rad)
+    return ThighTorsoData(t=t, q=q, u=u, source=src)

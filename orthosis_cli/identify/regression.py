@@ -1,0 +1,82 @@
+r"""Linear least squares for Eq. 9 and Eq. 10, with standard errors and conditioning.
+
+For :math:`u = Y\Phi + e` the estimate is :math:`\hat\Phi = \arg\min \|u - Y\Phi\|^2`,
+the residual variance :math:`\hat\sigma^2 = \|u - Y\hat\Phi\|^2 / (n - k)` and the
+covariance :math:`\hat\sigma^2 (Y^\top Y)^{-1}`.  The residuals of spline-smoothed
+data are correlated in time, so these standard errors are a lower bound on the
+true scatter (the noise sweep shows the real spread).
+
+Two condition numbers are reported: that of Y as it stands (depends on units) and
+that of Y with unit-norm columns, which measures how well the parameters are
+separated whatever their units.  The second is checked against a configurable limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.errors import DataError
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class Fit:
+    phi: Array
+    standard_errors: Array
+    covariance: Array
+    residuals: Array
+    rms: float
+    condition_number: float
+    condition_number_scaled: float
+
+
+def condition_numbers(Y: Array) -> tuple[float, float]:
+    s = np.linalg.svd(Y, compute_uv=False)
+    raw = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    norms = np.linalg.norm(Y, axis=0)
+    if np.any(norms == 0):
+        return raw, float("inf")
+    ss = np.linalg.svd(Y / norms, compute_uv=False)
+    scaled = float(ss[0] / ss[-1]) if ss[-1] > 0 else float("inf")
+    return raw, scaled
+
+
+def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_condition: float) -> Fit:
+    """Solve u = Y Phi; refuse a regressor whose scaled condition number exceeds ``max_condition``."""
+    n, k = Y.shape
+    if n <= k:
+        raise DataError(f"{source}: {n} equations for {k} unknowns; more samples are needed")
+    raw, scaled = condition_numbers(Y)
+    if not scaled <= max_condition:
+        norms = np.linalg.norm(Y, axis=0)
+        weak = [names[i] for i in np.flatnonzero(norms == 0)]
+        hint = f" (column(s) {', '.join(weak)} are zero)" if weak else ""
+        raise DataError(
+            f"{source}: regressor too ill-conditioned to identify {', '.join(names)}: condition number "
+            f"{scaled:.3g} (unit-norm columns) > max_condition = {max_condition:.3g}{hint}; "
+            "the data do not excite these terms"
+        )
+    # column scaling makes the solve well behaved whatever the units
+    norms = np.linalg.norm(Y, axis=0)
+    Ys = Y / norms
+    phis, *_ = np.linalg.lstsq(Ys, u, rcond=None)
+    phi = phis / norms
+    r = u - Y @ phi
+    sigma2 = float(r @ r) / (n - k)
+    inv_s = np.linalg.inv(Ys.T @ Ys)
+    cov = sigma2 * inv_s / np.outer(norms, norms)
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    return Fit(
+        phi=phi,
+        standard_errors=se,
+        covariance=cov,
+        residuals=r,
+        rms=float(np.sqrt(np.mean(r**2))),
+        condition_number=raw,
+        condition_number_scaled=scaled,
+    )

@@ -1,0 +1,251 @@
+r"""Shank identification (Sect. 2.4): linear regression of Eq. 9 on release responses.
+
+.. math::
+
+    u_1 = [\,g c_1 \;\; \ddot q_1\,]\,\Phi_{sn}
+        + [\,\langle q_1 < q_r\rangle \dot q_1 \;\; \langle q_1 > q_r\rangle \dot q_1\,]\,\Phi_{sa},
+    \qquad \Phi_{sn} = [m_1x_1,\; I_1 + m_1x_1^2]^\top,\; \Phi_{sa} = [d_{ap},\; d_{ad}]^\top
+
+The input is the foot's torque on the shank, :math:`u_1 = -M_a(\theta)`, from the
+identified ankle model (Eq. 8).  The IMU measures the foot angle :math:`\theta`;
+the shank angle is :math:`q_1 = \pi/2 + (\theta - \theta^*)` with :math:`\theta^*`
+the zero-moment angle of the identified ankle.  Each trial is cut at the release,
+a short window after it is dropped (the experimenter's hand at the cut), a
+csaps-style smoothing spline (paper: p = 1 - 1e-8) is fitted to the rest and
+differentiated twice.
+
+The threshold :math:`q_r` (relative to upright) comes from the config, or from a
+1-D search that minimises the regression residual: the residual is piecewise
+constant in :math:`q_r` between measured angles, so it is evaluated on a grid of
+candidates between two quantiles of the measured :math:`q_1`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.config import non_negative, positive, require
+from orthosis_cli.errors import DataError
+from orthosis_cli.identify.data import ShankData
+from orthosis_cli.identify.params import AnkleParams, ShankParams
+from orthosis_cli.identify.regression import Fit, least_squares
+from orthosis_cli.identify.splines import SmoothingSpline
+from orthosis_cli.model.ankle import moment as eq8
+from orthosis_cli.model.ankle import zero_moment_angle
+
+Array = NDArray[Any]
+
+NAMES = ["mass_moment_kg_m", "inertia_kg_m2", "plantar_damping_nm_s_per_rad", "dorsi_damping_nm_s_per_rad"]
+
+
+@dataclass(frozen=True)
+class ShankIdentConfig:
+    """``identify-shank`` settings."""
+
+    #: MATLAB csaps smoothing parameter (paper: 1 - 1e-8)
+    smoothing_p: float = 1.0 - 1.0e-8
+    gravity_m_per_s2: float = 9.81
+    #: samples dropped right after each release (the cut disturbs the shank)
+    trim_after_release_s: float = 0.03
+    #: samples dropped at both ends of each fitted segment (the spline's natural end conditions)
+    edge_trim_s: float = 0.01
+    #: hold m1 x1 at this value (kg m, e.g. weighed and balanced separately) instead of estimating it;
+    #: null = estimate it from the releases as Eq. 9 does (poorly determined: see docs/identification.md)
+    mass_moment_kg_m: float | None = None
+    #: q_r - pi/2 in rad; null = search for the value that minimises the residual
+    damping_threshold_rad: float | None = None
+    #: the search spans the measured q1 between these quantiles
+    search_quantiles: tuple[float, float] = (0.1, 0.9)
+    search_points: int = 201
+    max_angle_span_rad: float = 1.0
+    #: samples per trial needed after trimming, for the spline
+    min_samples: int = 50
+    #: refuse a regressor (unit-norm columns) worse conditioned than this
+    max_condition: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
+        positive(self.gravity_m_per_s2, "gravity_m_per_s2")
+        non_negative(self.trim_after_release_s, "trim_after_release_s")
+        non_negative(self.edge_trim_s, "edge_trim_s")
+        lo, hi = self.search_quantiles
+        require(0.0 <= lo < hi <= 1.0, "search_quantiles", f"expected 0 <= low < high <= 1, got {[lo, hi]}")
+        require(self.search_points >= 3, "search_points", "at least 3")
+        positive(self.max_angle_span_rad, "max_angle_span_rad")
+        require(self.min_samples >= 5, "min_samples", "at least 5")
+        positive(self.max_condition, "max_condition")
+        if self.mass_moment_kg_m is not None:
+            require(math.isfinite(self.mass_moment_kg_m), "mass_moment_kg_m", "must be a finite number or null")
+
+
+@dataclass(frozen=True)
+class ShankResult:
+    params: ShankParams
+    fit: Fit
+    threshold_rad: float
+    search_thresholds: Array
+    search_rms: Array
+    t: Array
+    trial: Array
+    q1: Array
+    qd1: Array
+    qdd1: Array
+    u1: Array
+    u1_fit: Array
+    theta_star: float
+    held_mass_moment: bool
+
+
+def _prepare(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig) -> dict[str, Array]:
+    theta_star = zero_moment_angle(ankle)
+    cols: dict[str, list[Array]] = {k: [] for k in ("t", "trial", "q1", "qd1", "qdd1", "u1")}
+    for k, tr in enumerate(data.trials):
+        seg = tr.t >= tr.release_time + cfg.trim_after_release_s
+        n = int(seg.sum())
+        if n < cfg.min_samples:
+            raise DataError(
+                f"{data.source}: trial {tr.name} has {n} samples after the release and trim_after_release_s = "
+                f"{cfg.trim_after_release_s} s; at least {cfg.min_samples} are needed for the smoothing spline"
+            )
+        t = tr.t[seg]
+        sp = SmoothingSpline(t, tr.angle[seg], cfg.smoothing_p)
+        th, thd, thdd = sp.derivatives(t)
+        # the natural spline's end conditions (f'' = 0) bias both ends of each segment
+        keep = (t >= t[0] + cfg.edge_trim_s) & (t <= t[-1] - cfg.edge_trim_s)
+        cols["t"].append(t[keep])
+        cols["trial"].append(np.full(int(keep.sum()), k))
+        cols["q1"].append(math.pi / 2 + th[keep] - theta_star)
+        cols["qd1"].append(thd[keep])
+        cols["qdd1"].append(thdd[keep])
+        # the foot's torque on the shank is restoring: u1 = -M_a(theta)
+        cols["u1"].append(-eq8(ankle, th[keep]))
+    out = {k: np.concatenate(v) for k, v in cols.items()}
+    out["theta_star"] = np.array(theta_star)
+    return out
+
+
+def regressor(q1: Array, qd1: Array, qdd1: Array, threshold_rad: float, g: float) -> Array:
+    """Eq. 9's [Y_sn, Y_sa] with q_r = pi/2 + threshold_rad, shape (N, 4)."""
+    below = q1 < math.pi / 2 + threshold_rad
+    return np.stack([g * np.cos(q1), qdd1, below * qd1, ~below * qd1], axis=-1)
+
+
+def identify(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig = ShankIdentConfig()) -> ShankResult:
+    """Splines, Eq. 9 regressor with the ankle moment as input, q_r search, least squares."""
+    d = _prepare(data, ankle, cfg)
+    q1, qd1, qdd1, u1 = d["q1"], d["qd1"], d["qdd1"], d["u1"]
+    g = cfg.gravity_m_per_s2
+    held = cfg.mass_moment_kg_m
+    # with m1 x1 held, its known gravity torque moves to the left-hand side and its column is dropped
+    cols = slice(1, 4) if held is not None else slice(0, 4)
+    lhs = u1 - g * np.cos(q1) * held if held is not None else u1
+
+    def solve(thr: float) -> Fit:
+        return least_squares(
+            regressor(q1, qd1, qdd1, thr, g)[:, cols],
+            lhs,
+            names=NAMES[cols],
+            source=data.source,
+            max_condition=cfg.max_condition,
+        )
+
+    if cfg.damping_threshold_rad is not None:
+        thr = cfg.damping_threshold_rad
+        grid = np.array([thr])
+        rms = np.array([solve(thr).rms])
+    else:
+        lo, hi = np.quantile(q1 - math.pi / 2, cfg.search_quantiles)
+        grid = np.linspace(lo, hi, cfg.search_points)
+        rms = np.array([_rms_or_inf(solve, float(x)) for x in grid])
+        if not np.isfinite(rms).any():
+            solve(float(grid[0]))  # raises the conditioning error with its message
+        thr = float(grid[int(np.argmin(rms))])
+    fit = solve(thr)
+    phi = fit.phi if held is None else np.concatenate([[held], fit.phi])
+    se = fit.standard_errors if held is None else np.concatenate([[0.0], fit.standard_errors])
+    for i in (2, 3):
+        if phi[i] < 0:
+            raise DataError(
+                f"{data.source}: identified {NAMES[i]} = {phi[i]:.4g} < 0: damping cannot be negative; the releases "
+                "do not excite both sides of q_r"
+            )
+    params = ShankParams(
+        **{n: float(v) for n, v in zip(NAMES, phi, strict=True)},
+        standard_errors=[float(v) for v in se],
+        rms_nm=fit.rms,
+        description=f"identified by orthosis identify-shank from {data.source}"
+        + (f" (m1 x1 held at {held} kg m, not estimated)" if held is not None else ""),
+        damping_threshold_rad=thr,
+    )
+    return ShankResult(
+        params=params,
+        fit=fit,
+        threshold_rad=thr,
+        search_thresholds=grid,
+        search_rms=rms,
+        t=d["t"],
+        trial=d["trial"],
+        q1=q1,
+        qd1=qd1,
+        qdd1=qdd1,
+        u1=u1,
+        u1_fit=u1 - fit.residuals,
+        held_mass_moment=held is not None,
+        theta_star=float(d["theta_star"]),
+    )
+
+
+def _rms_or_inf(solve: Any, thr: float) -> float:
+    try:
+        return float(solve(thr).rms)
+    except DataError:
+        return math.inf
+
+
+def write(path: Any, res: ShankResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
+    from orthosis_cli import artefacts
+    from orthosis_cli.config import dump_yaml
+
+    comp: dict[str, Any] = {"compression": "gzip", "shuffle": True}
+    with artefacts.write_h5(path, prov, overwrite) as fh:
+        fh["params_yaml"] = dump_yaml(res.params)
+        fh.attrs["rms_nm"] = res.fit.rms
+        fh.attrs["condition_number"] = res.fit.condition_number
+        fh.attrs["condition_number_scaled"] = res.fit.condition_number_scaled
+        fh.attrs["smoothing_p"] = smoothing_p
+        fh.attrs["damping_threshold_rad"] = res.threshold_rad
+        fh.attrs["theta_star_rad"] = res.theta_star
+        fh.attrs["mass_moment_held"] = res.held_mass_moment
+        fh.attrs["parameter_names"] = ",".join(NAMES)
+        fh["covariance"] = res.fit.covariance
+        fh["q_r_search/threshold_rad"] = res.search_thresholds
+        fh["q_r_search/rms_nm"] = res.search_rms
+        for name, arr in (
+            ("t_s", res.t),
+            ("trial", res.trial),
+            ("q1_rad", res.q1),
+            ("qd1_rad_per_s", res.qd1),
+            ("qdd1_rad_per_s2", res.qdd1),
+            ("u1_ankle_nm", res.u1),
+            ("u1_model_nm", res.u1_fit),
+        ):
+            fh.create_dataset(f"fit/{name}", data=arr, **comp)
+
+
+def summary(res: ShankResult) -> dict[str, Any]:
+    p = res.params
+    return {
+        "params": {n: getattr(p, n) for n in NAMES},
+        "standard_errors": dict(zip(NAMES, p.standard_errors or [], strict=True)),
+        "damping_threshold_rad": res.threshold_rad,
+        "mass_moment_held": res.held_mass_moment,
+        "rms_nm": p.rms_nm,
+        "condition_number": res.fit.condition_number,
+        "condition_number_scaled": res.fit.condition_number_scaled,
+        "samples": int(res.t.size),
+    }
