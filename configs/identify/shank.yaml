@@ -6,7 +6,7 @@ smoothing_p: 0.99999999
 gravity_m_per_s2: 9.81
 # Dropped right after each cut (the experimenter's hand disturbs the shank), then at both ends of
 # each fitted segment (the natural spline forces f'' = 0 there).
-trim_after_release_s: 0.03
+trim_after_release_s: 0.04
 edge_trim_s: 0.01
 # m1 x1 (kg m) held at a separately measured value (weigh the foot-shank and find its balance
 # point) instead of estimated: its gravity torque is below 0.002 Nm in these trials, smaller than

@@ -51,7 +51,7 @@ class ShankIdentConfig:
     smoothing_p: float = 1.0 - 1.0e-8
     gravity_m_per_s2: float = 9.81
     #: samples dropped right after each release (the cut disturbs the shank)
-    trim_after_release_s: float = 0.03
+    trim_after_release_s: float = 0.04
     #: samples dropped at both ends of each fitted segment (the spline's natural end conditions)
     edge_trim_s: float = 0.01
     #: hold m1 x1 at this value (kg m, e.g. weighed and balanced separately) instead of estimating it;

@@ -81,7 +81,7 @@ class ShankExperiment:
     after_release_s: float = 2.5
     #: the experimenter's interaction at the cut: a half-sine torque pulse
     disturbance_nm: float = 0.5
-    disturbance_s: float = 0.01
+    disturbance_s: float = 0.025
     #: width of the sigmoid that blends d_ap into d_ad at q_r: the real switch is sharp (Eq. 9); a
     #: narrow blend keeps the integrator's steps regular
     damping_switch_width_rad: float = 1.0e-4
@@ -306,10 +306,8 @@ def double_pendulum_accel(model: Model, q: Array, qd: Array, u: Array) -> Array:
     return np.asarray(np.linalg.solve(M, u - h - G - fric))
 
 
-def thigh_torso_excitation(
-    model: Model, exp: ThighTorsoExperiment, seed: int, noise_scale: float = 1.0
-) -> dict[str, Array]:
-    """Simulate the excitation from rest at the hanging equilibrium; measure angles and torques."""
+def thigh_torso_motion(model: Model, exp: ThighTorsoExperiment) -> tuple[Array, Array, Array]:
+    """Noise-free (t, q, u applied) of the excitation, from rest at the hanging equilibrium."""
     duration = exp.period_s * exp.periods
     n = round(duration * exp.sample_rate_hz)
     t = np.arange(n) / exp.sample_rate_hz
@@ -329,15 +327,32 @@ def thigh_torso_excitation(
     )
     if not sol.success:
         raise RuntimeError(f"thigh-torso simulation failed: {sol.message}")
-    q = sol.y[:2].T
+    return t, sol.y[:2].T, excitation(exp, t)
+
+
+def thigh_torso_measure(
+    model: Model,
+    exp: ThighTorsoExperiment,
+    motion: tuple[Array, Array, Array],
+    seed: int,
+    noise_scale: float = 1.0,
+) -> dict[str, Array]:
+    """What the sensors record of a motion: quantised noisy angles, biased noisy torques."""
+    t, q, u_true = motion
     fr = model.params.friction
     rng = _rng(seed, 3)
-    u_true = excitation(exp, t)
     # Eq. 10: the measured torque carries the bias b on top of what moves the pendulum
     u_meas = u_true + np.array([fr.knee_bias_nm, fr.hip_bias_nm])
     u_meas = u_meas + noise_scale * np.asarray(exp.torque_noise_nm) * rng.standard_normal(u_meas.shape)
     q_meas = _quantise(q + noise_scale * exp.angle_noise_rad * rng.standard_normal(q.shape), exp.quantisation_rad)
     return {"t_s": t, "q_rad": q_meas, "u_nm": u_meas}
+
+
+def thigh_torso_excitation(
+    model: Model, exp: ThighTorsoExperiment, seed: int, noise_scale: float = 1.0
+) -> dict[str, Array]:
+    """Simulate the excitation and measure it."""
+    return thigh_torso_measure(model, exp, thigh_torso_motion(model, exp), seed, noise_scale)
 
 
 # -- files -------------------------------------------------------------------------------------------
