@@ -54,7 +54,7 @@ DATASET_KIND = "orthosis/dataset"
 class AnkleExperiment:
     """Stepwise loading in both directions; each point is the settled angle."""
 
-    step_nm: float = 0.25
+    step_nm: float = 0.125
     max_dorsi_nm: float = 12.0
     max_plantar_nm: float = 8.0
     #: load-cell / lever-arm uncertainty of the applied moment
@@ -243,26 +243,24 @@ def _shank_rhs(model: Model, sp: ShankParams, exp: ShankExperiment, release: flo
     return rhs
 
 
-def shank_release(model: Model, exp: ShankExperiment, seed: int, noise_scale: float = 1.0) -> list[dict[str, Any]]:
-    """One free response per cable moment; time starts at 0, the cut at ``before_release_s``."""
+def shank_motion(model: Model, exp: ShankExperiment) -> list[dict[str, Any]]:
+    """Noise-free foot angle of each release trial; time starts at 0, the cut at ``before_release_s``."""
     sp = truth_shank(model)
     dt = 1.0 / exp.sample_rate_hz
     n_total = round((exp.before_release_s + exp.after_release_s) * exp.sample_rate_hz) + 1
     t = np.arange(n_total) * dt
     release = exp.before_release_s
-    rng = _rng(seed, 2)
     trials = []
     for hold in exp.hold_moments_nm:
         theta0 = _static_angle(model, sp.mass_moment_kg_m, hold)
         q10 = math.pi / 2 + theta0 - model.ankle.theta_star
         after = t >= release
-        t_after = t[after]
         sol = solve_ivp(
             _shank_rhs(model, sp, exp, release),
             (release, float(t[-1])),
             [q10, 0.0],
             method="DOP853",
-            t_eval=t_after,
+            t_eval=t[after],
             rtol=1e-11,
             atol=1e-13,
             max_step=exp.disturbance_s / 4,
@@ -272,11 +270,28 @@ def shank_release(model: Model, exp: ShankExperiment, seed: int, noise_scale: fl
         q1 = np.full(t.size, q10)
         q1[after] = sol.y[0]
         theta = q1 - math.pi / 2 + model.ankle.theta_star
-        meas = _quantise(theta + noise_scale * exp.angle_noise_rad * rng.standard_normal(t.size), exp.quantisation_rad)
         trials.append(
-            {"t_s": t.copy(), "angle_rad": meas, "release_time_s": release, "direction": 1 if hold > 0 else -1}
+            {"t_s": t.copy(), "angle_rad": theta, "release_time_s": release, "direction": 1 if hold > 0 else -1}
         )
     return trials
+
+
+def shank_measure(
+    exp: ShankExperiment, motion: list[dict[str, Any]], seed: int, noise_scale: float = 1.0
+) -> list[dict[str, Any]]:
+    """What the IMU records of each trial: noisy, quantised angles."""
+    rng = _rng(seed, 2)
+    out = []
+    for tr in motion:
+        th = tr["angle_rad"]
+        meas = _quantise(th + noise_scale * exp.angle_noise_rad * rng.standard_normal(th.size), exp.quantisation_rad)
+        out.append({**tr, "angle_rad": meas})
+    return out
+
+
+def shank_release(model: Model, exp: ShankExperiment, seed: int, noise_scale: float = 1.0) -> list[dict[str, Any]]:
+    """Simulate the release trials and measure them."""
+    return shank_measure(exp, shank_motion(model, exp), seed, noise_scale)
 
 
 def excitation(exp: ThighTorsoExperiment, t: Array) -> Array:
