@@ -177,3 +177,10 @@ def test_csv_and_hdf5_inputs_give_the_same_ankle_fit(tmp_path: Path, good: dict[
     b = ankle.identify(ds.read_ankle(DATA / "ankle_load.h5")).params
     assert a.k_d_nm_per_rad == pytest.approx(b.k_d_nm_per_rad, rel=1e-6)
     assert a.theta_0_rad == pytest.approx(b.theta_0_rad, abs=1e-8)
+
+
+def test_unphysical_estimate_is_a_data_error_naming_the_file(tmp_path: Path, good: dict[str, np.ndarray]) -> None:
+    rows = good["tt"].copy()
+    rows[:, 3:5] = -rows[:, 3:5]  # torque sign convention reversed
+    src = _csv(tmp_path / "tt.csv", TT_H, rows)
+    _expect_error(tmp_path, ["identify-thigh-torso", "--data", str(src)], src, "is not physical")

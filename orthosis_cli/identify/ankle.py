@@ -27,7 +27,7 @@ from orthosis_cli.config import positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import AnkleData
 from orthosis_cli.identify.params import AnkleParams
-from orthosis_cli.identify.regression import condition_numbers
+from orthosis_cli.identify.regression import condition_numbers, physical
 from orthosis_cli.model.ankle import moment as eq8
 from orthosis_cli.model.params import AnkleStiffness
 
@@ -154,11 +154,14 @@ def identify(data: AnkleData, cfg: AnkleIdentConfig = AnkleIdentConfig()) -> Ank
     cov = sigma2 * np.linalg.pinv(J.T @ J)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     x = sol.x
-    params = AnkleParams(
-        **{n: float(v) for n, v in zip(NAMES, x, strict=True)},
-        standard_errors=[float(v) for v in se],
-        rms_nm=float(np.sqrt(np.mean(r**2))),
-        description=f"identified by orthosis identify-ankle from {data.source}",
+    params = physical(
+        lambda: AnkleParams(
+            **{n: float(v) for n, v in zip(NAMES, x, strict=True)},
+            standard_errors=[float(v) for v in se],
+            rms_nm=float(np.sqrt(np.mean(r**2))),
+            description=f"identified by orthosis identify-ankle from {data.source}",
+        ),
+        data.source,
     )
     return AnkleResult(params=params, initial_guess=x0, covariance=cov, residuals=r, condition_number=cond, data=data)
 

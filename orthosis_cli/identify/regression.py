@@ -13,8 +13,9 @@ separated whatever their units.  The second is checked against a configurable li
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,19 @@ from numpy.typing import NDArray
 from orthosis_cli.errors import DataError
 
 Array = NDArray[Any]
+T = TypeVar("T")
+
+
+def physical(build: Callable[[], T], source: str) -> T:
+    """Build a parameter set; an unphysical estimate (negative inertia...) becomes a DataError naming the data."""
+    from orthosis_cli.config import FieldError
+
+    try:
+        return build()
+    except FieldError as exc:
+        raise DataError(
+            f"{source}: identified {exc.key} is not physical ({exc.message}); the data do not determine it"
+        ) from None
 
 
 @dataclass(frozen=True)

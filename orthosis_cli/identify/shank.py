@@ -33,7 +33,7 @@ from orthosis_cli.config import non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ShankData
 from orthosis_cli.identify.params import AnkleParams, ShankParams
-from orthosis_cli.identify.regression import Fit, least_squares
+from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
 from orthosis_cli.model.ankle import moment as eq8
 from orthosis_cli.model.ankle import zero_moment_angle
@@ -168,19 +168,16 @@ def identify(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig = ShankI
     fit = solve(thr)
     phi = fit.phi if held is None else np.concatenate([[held], fit.phi])
     se = fit.standard_errors if held is None else np.concatenate([[0.0], fit.standard_errors])
-    for i in (2, 3):
-        if phi[i] < 0:
-            raise DataError(
-                f"{data.source}: identified {NAMES[i]} = {phi[i]:.4g} < 0: damping cannot be negative; the releases "
-                "do not excite both sides of q_r"
-            )
-    params = ShankParams(
-        **{n: float(v) for n, v in zip(NAMES, phi, strict=True)},
-        standard_errors=[float(v) for v in se],
-        rms_nm=fit.rms,
-        description=f"identified by orthosis identify-shank from {data.source}"
-        + (f" (m1 x1 held at {held} kg m, not estimated)" if held is not None else ""),
-        damping_threshold_rad=thr,
+    params = physical(
+        lambda: ShankParams(
+            **{n: float(v) for n, v in zip(NAMES, phi, strict=True)},
+            standard_errors=[float(v) for v in se],
+            rms_nm=fit.rms,
+            description=f"identified by orthosis identify-shank from {data.source}"
+            + (f" (m1 x1 held at {held} kg m, not estimated)" if held is not None else ""),
+            damping_threshold_rad=thr,
+        ),
+        data.source,
     )
     return ShankResult(
         params=params,

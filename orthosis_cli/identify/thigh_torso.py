@@ -31,7 +31,7 @@ from orthosis_cli.config import non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ThighTorsoData
 from orthosis_cli.identify.params import ThighTorsoParams
-from orthosis_cli.identify.regression import Fit, least_squares
+from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
 from orthosis_cli.model.ankle import smooth_sign
 
@@ -135,11 +135,14 @@ def identify(data: ThighTorsoData, cfg: ThighTorsoIdentConfig = ThighTorsoIdentC
     )
     res = fit.residuals.reshape(-1, 2)
     rms = np.sqrt(np.mean(res**2, axis=0))
-    params = ThighTorsoParams(
-        **{n: float(v) for n, v in zip(NAMES, _clip_friction(fit.phi), strict=True)},
-        standard_errors=[float(v) for v in fit.standard_errors],
-        rms_nm=[float(v) for v in rms],
-        description=f"identified by orthosis identify-thigh-torso from {data.source}",
+    params = physical(
+        lambda: ThighTorsoParams(
+            **{n: float(v) for n, v in zip(NAMES, fit.phi, strict=True)},
+            standard_errors=[float(v) for v in fit.standard_errors],
+            rms_nm=[float(v) for v in rms],
+            description=f"identified by orthosis identify-thigh-torso from {data.source}",
+        ),
+        data.source,
     )
     return ThighTorsoResult(
         params=params,
@@ -153,17 +156,6 @@ def identify(data: ThighTorsoData, cfg: ThighTorsoIdentConfig = ThighTorsoIdentC
         condition_number=fit.condition_number,
         condition_number_scaled=fit.condition_number_scaled,
     )
-
-
-def _clip_friction(phi: Array) -> Array:
-    """Physical friction is >= 0; an estimate below zero is reported as an error, not clipped silently."""
-    for i in range(4, 8):
-        if phi[i] < 0:
-            raise DataError(
-                f"identified {NAMES[i]} = {phi[i]:.4g} < 0: friction cannot be negative; the data do not excite "
-                "this term well enough"
-            )
-    return phi
 
 
 def write(path: Any, res: ThighTorsoResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
