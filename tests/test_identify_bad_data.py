@@ -184,3 +184,14 @@ def test_unphysical_estimate_is_a_data_error_naming_the_file(tmp_path: Path, goo
     rows[:, 3:5] = -rows[:, 3:5]  # torque sign convention reversed
     src = _csv(tmp_path / "tt.csv", TT_H, rows)
     _expect_error(tmp_path, ["identify-thigh-torso", "--data", str(src)], src, "is not physical")
+
+
+def test_ankle_fit_condition_limit_is_checked(tmp_path: Path) -> None:
+    src = DATA / "ankle_load.h5"
+    _expect_error(
+        tmp_path,
+        ["identify-ankle", "--data", str(src), "--set", "max_condition=5"],
+        src,
+        "too ill-conditioned",
+        "Jacobian",
+    )

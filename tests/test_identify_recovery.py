@@ -165,3 +165,15 @@ def test_trimming_the_release_disturbance_matters_for_the_damping(
 
     assert untrimmed.fit.rms > trimmed.fit.rms
     assert worst(untrimmed) > 0.2 > worst(trimmed)
+
+
+def test_ankle_fit_without_the_transition_points_still_converges(model: Model) -> None:
+    """The optimiser may wander outside the validated parameter range on the way; the fit still lands."""
+    from orthosis_cli.identify.data import AnkleData
+
+    d = read_ankle(DATA / "ankle_load.h5")
+    keep = np.abs(d.moment) >= 4.0
+    res = ankle.identify(AnkleData(d.moment[keep], d.angle[keep], d.direction[keep], "far points only"))
+    truth = synthetic.truth_ankle(model)
+    assert res.params.k_p_nm_per_rad == pytest.approx(truth.k_p_nm_per_rad, rel=0.05)
+    assert abs(res.params.theta_0_rad - truth.theta_0_rad) < 0.005

@@ -7,4 +7,4 @@ max_angle_span_rad: 1.0
 min_points: 12
 min_points_per_side: 3
 # Refuse a fit whose Jacobian, with unit-norm columns, is worse conditioned than this.
-max_condition: 1.0e+7
+max_condition: 1.0e+4

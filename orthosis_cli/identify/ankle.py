@@ -28,8 +28,7 @@ from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import AnkleData
 from orthosis_cli.identify.params import AnkleParams
 from orthosis_cli.identify.regression import condition_numbers, physical
-from orthosis_cli.model.ankle import moment as eq8
-from orthosis_cli.model.params import AnkleStiffness
+from orthosis_cli.model.ankle import sigmoid
 
 Array = NDArray[Any]
 
@@ -46,7 +45,7 @@ class AnkleIdentConfig:
     max_angle_span_rad: float = 1.0
     min_points: int = 12
     #: refuse a fit whose Jacobian (unit-norm columns) is worse conditioned than this
-    max_condition: float = 1.0e7
+    max_condition: float = 1.0e4
     #: ankle-load data with fewer points per side cannot seed both linear fits
     min_points_per_side: int = 3
 
@@ -68,12 +67,11 @@ class AnkleResult:
     data: AnkleData
 
 
-def _params(x: Array) -> AnkleStiffness:
-    return AnkleStiffness(*(float(v) for v in x))
-
-
 def model_moment(x: Array, theta: Array) -> Array:
-    return eq8(_params(x), theta)
+    """Eq. 8 for a parameter vector in :data:`NAMES` order (no validation: used inside the optimiser)."""
+    kp, kd, thp, thd, th0, beta = (float(v) for v in x)
+    S = sigmoid(theta - th0, beta)
+    return np.asarray((1.0 - S) * kp * (theta - thp) + S * kd * (theta - thd))
 
 
 def _line(theta: Array, m: Array) -> tuple[float, float]:
