@@ -41,8 +41,21 @@ reproduce: $(STAMP)
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --json > $(OUT)/analyze_lqr.json
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --set friction_mode=paper --json \
 	  > $(OUT)/analyze_mbc_table7_mode.json
+	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
+	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
+	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite
+	$(ORTHOSIS) identify-shank --data datasets/shank_release.h5 --ankle $(OUT)/ankle.h5 \
+	  --config configs/identify/shank.yaml --out $(OUT)/shank.h5 --plot $(OUT)/fig5_shank.png --overwrite
+	$(ORTHOSIS) identify-thigh-torso --data datasets/thigh_torso_excitation.h5 --config configs/identify/thigh_torso.yaml \
+	  --out $(OUT)/thigh_torso.h5 --plot $(OUT)/fig7_thigh_torso.png --overwrite
+	$(ORTHOSIS) assemble --shank $(OUT)/shank.h5 --thigh-torso $(OUT)/thigh_torso.h5 --ankle $(OUT)/ankle.h5 \
+	  --config configs/paper/assemble.yaml --out $(OUT)/model_identified.h5 --overwrite
 	$(BIN)/python -m orthosis_cli.report $(OUT) > $(OUT)/REPORT.md
 	@echo "wrote $(OUT)/REPORT.md"
+
+# Regenerate the shipped identification datasets (synthetic; see datasets/README.md).
+datasets: $(STAMP)
+	$(BIN)/python -m orthosis_cli.identify.synthetic --model configs/paper/model.yaml --out-dir datasets --overwrite
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

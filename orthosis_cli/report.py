@@ -43,6 +43,31 @@ def section_model(out: Path) -> list[str]:
     return lines
 
 
+def section_identified(out: Path) -> list[str]:
+    f = out / "model_identified.h5"
+    if not f.exists():
+        return []
+    ident = load_model(f)
+    ref = load_model(out / "model.h5")
+    se = ident.params.standard_errors
+    lines = [
+        "",
+        "## Identified model (identify-* on datasets/, then Eq. 11) against Table 6",
+        "",
+        "| parameter | Table 6 (Eq. 11 from Tables 4-5) | identified | std. error | relative error |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for i, (a, b) in enumerate(zip(ref.phi_full, ident.phi_full, strict=True), start=1):
+        s = f"{se.phi[i - 1]:.2g}" if se is not None and se.phi is not None else "-"
+        lines.append(f"| Phi_{i} | {a:.5g} | {b:.5g} | {s} | {100 * (b - a) / abs(a):+.2f}% |")
+    names = ("k_p", "k_d", "theta_p", "theta_d", "theta_0", "beta")
+    for n, a, b in zip(
+        names, ref.params.ankle_stiffness.as_tuple(), ident.params.ankle_stiffness.as_tuple(), strict=True
+    ):
+        lines.append(f"| {n} | {a:.5g} | {b:.5g} | - | {100 * (b - a) / abs(a):+.2f}% |")
+    return lines
+
+
 def section_analyze(out: Path) -> list[str]:
     lines = ["", "## Closed-loop linearisation (`orthosis analyze`)", ""]
     lines += ["| controller | friction mode | J | stable | eigenvalues |", "| --- | --- | --- | --- | --- |"]
@@ -68,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args[0] if args else "results")
     lines = ["# orthosis-cli reproduction report", "", f"Artefacts in `{out}/`.", ""]
     lines += section_model(out)
+    lines += section_identified(out)
     lines += section_analyze(out)
     np.set_printoptions(precision=4)
     sys.stdout.write("\n".join(lines) + "\n")
