@@ -61,10 +61,11 @@ def section_identified(out: Path) -> list[str]:
         s = f"{se.phi[i - 1]:.2g}" if se is not None and se.phi is not None else "-"
         lines.append(f"| Phi_{i} | {a:.5g} | {b:.5g} | {s} | {100 * (b - a) / abs(a):+.2f}% |")
     names = ("k_p", "k_d", "theta_p", "theta_d", "theta_0", "beta")
-    for n, a, b in zip(
-        names, ref.params.ankle_stiffness.as_tuple(), ident.params.ankle_stiffness.as_tuple(), strict=True
+    ankle_se = se.ankle if se is not None and se.ankle is not None else [float("nan")] * 6
+    for n, a, b, e in zip(
+        names, ref.params.ankle_stiffness.as_tuple(), ident.params.ankle_stiffness.as_tuple(), ankle_se, strict=True
     ):
-        lines.append(f"| {n} | {a:.5g} | {b:.5g} | - | {100 * (b - a) / abs(a):+.2f}% |")
+        lines.append(f"| {n} | {a:.5g} | {b:.5g} | {e:.2g} | {100 * (b - a) / abs(a):+.2f}% |")
     return lines
 
 
