@@ -84,8 +84,15 @@ class Plant:
         u1 = self.ankle_torque(q)
         return np.concatenate([u1[..., None], u], axis=-1)
 
+    def rhs(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
+        r"""Right-hand side :math:`u - F - h - G` of :math:`M\ddot q = \ldots`, shape (..., 3).
+
+        Exposed so that fixtures which hold some joints (the rig's identification
+        set-ups) solve only the free rows of the same equations.
+        """
+        m = self.model
+        return self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
+
     def accel(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
         """Joint accelerations (..., 3) for state (q, qd) and actuator torques [u_2, u_3]."""
-        m = self.model
-        rhs = self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
-        return solve3(m.mass_matrix(q), rhs)
+        return solve3(self.model.mass_matrix(q), self.rhs(q, qd, u_act))

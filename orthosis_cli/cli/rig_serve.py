@@ -1,0 +1,32 @@
+"""``orthosis rig-serve``: run the virtual orthosis as its own process behind an emulated SLCAN adapter."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from orthosis_cli.cli.options import ConfigOpt, DebugOpt, SetOpt, cli_errors, overrides
+
+
+def main(
+    experiment: Annotated[str, typer.Option("--experiment", "-e", help="Which fixture/pose to serve (as run-rig).")],
+    model: Annotated[
+        Optional[Path], typer.Option("--model", "-m", help="Model for the device (unless the truth file has one).")
+    ] = None,
+    config: ConfigOpt = None,
+    truth: Annotated[Optional[Path], typer.Option("--truth", help="Device ground truth YAML.")] = None,
+    set_: SetOpt = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the config).")] = None,
+    transport: Annotated[
+        str, typer.Option("--transport", help="slcan (emulated adapter on a pty) | socketcan.")
+    ] = "slcan",
+    channel: Annotated[Optional[str], typer.Option("--channel", help="socketcan interface (e.g. vcan0).")] = None,
+    debug: DebugOpt = False,
+) -> None:
+    """Serve the device until SIGTERM/SIGINT.  Line 1 of stdout is JSON with the pty path; then JSON events."""
+    with cli_errors(debug):
+        from orthosis_cli.rig.serve import serve
+
+        serve(experiment, model, config, truth, overrides(set_), seed, transport, channel)

@@ -1,0 +1,336 @@
+"""Validated configuration of the rig: the device's ground truth and how the rig is run.
+
+Two files, two concerns:
+
+* ``truth.yaml`` (:class:`Truth`): what the physical device *is* — the model
+  parameters it steps, the leg asymmetry, the sensors, the non-idealities
+  (each switchable, ``ideal: true`` switches them all off) and the feet.
+* ``rig.yaml`` (:class:`RigConfig`): how it is *run* — control rate, timing
+  mode, watchdog, the device's safety limits, the host (filter, chatter guard),
+  fault injection, the experiments and the seed.
+
+The dataclass defaults equal the shipped ``configs/rig/*.yaml``, which document
+every value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Literal, Optional
+
+from orthosis_cli.config import FieldError, non_negative, positive, require
+from orthosis_cli.model.params import ModelParams
+
+
+def _range(value: tuple[float, float], key: str) -> None:
+    require(value[0] < value[1], key, f"expected [low, high] with low < high, got {list(value)}")
+
+
+def _fraction(value: float, key: str) -> None:
+    require(0.0 <= value <= 1.0, key, f"must be in [0, 1], got {value!r}")
+
+
+# --------------------------------------------------------------------------- truth
+@dataclass(frozen=True)
+class SensorTruth:
+    """Sensor characteristics (Sect. 2): magnetic angle sensors, Hall velocity, one shank IMU."""
+
+    enabled: bool = True
+    angle_bits: int = 14
+    angle_noise_rad: float = 0.0
+    transmission_ratio: float = 40.6
+    hall_edges_per_motor_rev: int = 48
+    hall_timeout_s: float = 0.05
+    hall_timer_tick_s: float = 1e-6
+    gyro_noise_rad_per_s: float = 0.005
+    gyro_bias_rad_per_s: float = 0.01
+    accel_noise_m_per_s2: float = 0.02
+    accel_bias_m_per_s2: tuple[float, float] = (0.05, -0.03)
+    imu_offset_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(4 <= self.angle_bits <= 24, "angle_bits", f"must be in [4, 24], got {self.angle_bits}")
+        non_negative(self.angle_noise_rad, "angle_noise_rad")
+        positive(self.transmission_ratio, "transmission_ratio")
+        require(self.hall_edges_per_motor_rev > 0, "hall_edges_per_motor_rev", "must be > 0")
+        positive(self.hall_timeout_s, "hall_timeout_s")
+        positive(self.hall_timer_tick_s, "hall_timer_tick_s")
+        non_negative(self.gyro_noise_rad_per_s, "gyro_noise_rad_per_s")
+        non_negative(self.accel_noise_m_per_s2, "accel_noise_m_per_s2")
+        non_negative(self.imu_offset_m, "imu_offset_m")
+
+
+@dataclass(frozen=True)
+class ChatterTruth:
+    """Motor chatter near 43 Hz (Sect. 5): a torque oscillation when a loaded motor turns slowly."""
+
+    enabled: bool = True
+    frequency_hz: float = 43.0
+    amplitude_nm: float = 0.8
+    low_speed_rad_per_s: float = 0.3
+    min_command_nm: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive(self.frequency_hz, "frequency_hz")
+        non_negative(self.amplitude_nm, "amplitude_nm")
+        positive(self.low_speed_rad_per_s, "low_speed_rad_per_s")
+        non_negative(self.min_command_nm, "min_command_nm")
+
+
+@dataclass(frozen=True)
+class ExtraFriction:
+    """Coulomb friction on top of the identified model (the paper's conclusion suspects it was underestimated)."""
+
+    enabled: bool = True
+    knee_coulomb_nm: float = 0.5
+    hip_coulomb_nm: float = 0.5
+
+    def __post_init__(self) -> None:
+        non_negative(self.knee_coulomb_nm, "knee_coulomb_nm")
+        non_negative(self.hip_coulomb_nm, "hip_coulomb_nm")
+
+
+@dataclass(frozen=True)
+class MotorTruth:
+    """Torque-speed curve of the 48 V motors: torque fades linearly to zero at the no-load speed."""
+
+    speed_limit: bool = True
+    no_load_speed_deg_per_s: float = 480.0
+
+    def __post_init__(self) -> None:
+        positive(self.no_load_speed_deg_per_s, "no_load_speed_deg_per_s")
+
+
+@dataclass(frozen=True)
+class LegsTruth:
+    """Two legs as two pendulums; the right one may differ (the IMU sits on the left shank)."""
+
+    right_phi_scale: float = 1.0
+    right_friction_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive(self.right_phi_scale, "right_phi_scale")
+        non_negative(self.right_friction_scale, "right_friction_scale")
+
+
+@dataclass(frozen=True)
+class FixtureTruth:
+    """The identification fixtures: foot-shank on a tabletop (Table 4) and the upside-down frame."""
+
+    shank_mass_moment_kg_m: float = 0.00415
+    shank_inertia_kg_m2: float = 0.00452
+    upside_down_shank_angle_deg: float = -90.0
+
+    def __post_init__(self) -> None:
+        positive(self.shank_inertia_kg_m2, "shank_inertia_kg_m2")
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The virtual device's ground truth (configs/rig/truth.yaml)."""
+
+    model: Optional[ModelParams] = None
+    ideal: bool = False
+    legs: LegsTruth = field(default_factory=LegsTruth)
+    sensors: SensorTruth = field(default_factory=SensorTruth)
+    chatter: ChatterTruth = field(default_factory=ChatterTruth)
+    extra_friction: ExtraFriction = field(default_factory=ExtraFriction)
+    motor: MotorTruth = field(default_factory=MotorTruth)
+    fixture: FixtureTruth = field(default_factory=FixtureTruth)
+    feet: Literal["clamped", "free"] = "clamped"
+
+    def effective(self) -> Truth:
+        """The truth with ``ideal`` applied: every non-ideality switched off."""
+        if not self.ideal:
+            return self
+        return replace(
+            self,
+            sensors=replace(self.sensors, enabled=False),
+            chatter=replace(self.chatter, enabled=False),
+            extra_friction=replace(self.extra_friction, enabled=False),
+            motor=replace(self.motor, speed_limit=False),
+        )
+
+
+# --------------------------------------------------------------------------- rig
+@dataclass(frozen=True)
+class SafetyLimits:
+    """The device's limits, applied in one guard (:mod:`orthosis_cli.rig.safety`)."""
+
+    torque_limit_nm: float = 17.2
+    thermal: bool = True
+    continuous_torque_nm: float = 4.2
+    peak_duration_s: float = 2.0
+    torque_fault_nm: float = 30.0
+    speed_limit_deg_per_s: float = 480.0
+    ankle_deg: tuple[float, float] = (-30.0, 30.0)
+    knee_deg: tuple[float, float] = (-120.0, 5.0)
+    hip_deg: tuple[float, float] = (-30.0, 120.0)
+
+    def __post_init__(self) -> None:
+        positive(self.torque_limit_nm, "torque_limit_nm")
+        positive(self.continuous_torque_nm, "continuous_torque_nm")
+        require(
+            self.continuous_torque_nm <= self.torque_limit_nm,
+            "continuous_torque_nm",
+            f"must not exceed torque_limit_nm ({self.torque_limit_nm})",
+        )
+        positive(self.peak_duration_s, "peak_duration_s")
+        positive(self.torque_fault_nm, "torque_fault_nm")
+        positive(self.speed_limit_deg_per_s, "speed_limit_deg_per_s")
+        _range(self.ankle_deg, "ankle_deg")
+        _range(self.knee_deg, "knee_deg")
+        _range(self.hip_deg, "hip_deg")
+
+
+@dataclass(frozen=True)
+class HostConfig:
+    """The controller host: complementary filter, calibration, chatter guard, timeouts."""
+
+    complementary_alpha: float = 0.98
+    calibration_s: float = 0.2
+    chatter_guard: bool = True
+    guard_accel_threshold_rad_per_s2: float = 80.0
+    guard_scale: float = 0.0
+    guard_duration_s: float = 0.05
+    response_timeout_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        require(0.0 < self.complementary_alpha < 1.0, "complementary_alpha", "must be in (0, 1)")
+        non_negative(self.calibration_s, "calibration_s")
+        positive(self.guard_accel_threshold_rad_per_s2, "guard_accel_threshold_rad_per_s2")
+        _fraction(self.guard_scale, "guard_scale")
+        non_negative(self.guard_duration_s, "guard_duration_s")
+        positive(self.response_timeout_s, "response_timeout_s")
+
+
+@dataclass(frozen=True)
+class FaultInjection:
+    """Faults the host injects on purpose (tests, demonstrations)."""
+
+    drop_command_fraction: float = 0.0
+    corrupt_crc_fraction: float = 0.0
+    stop_commands_after_s: Optional[float] = None
+    estop_at_s: Optional[float] = None
+    torque_offset_nm: float = 0.0
+
+    def __post_init__(self) -> None:
+        _fraction(self.drop_command_fraction, "drop_command_fraction")
+        _fraction(self.corrupt_crc_fraction, "corrupt_crc_fraction")
+        if self.stop_commands_after_s is not None:
+            non_negative(self.stop_commands_after_s, "stop_commands_after_s")
+        if self.estop_at_s is not None:
+            non_negative(self.estop_at_s, "estop_at_s")
+
+
+@dataclass(frozen=True)
+class CrouchConfig:
+    """Sect. 5: from a crouched, balanced rest to upright."""
+
+    initial_deg: tuple[float, float, float] = (4.0, -23.6, 54.0)
+    duration_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        positive(self.duration_s, "duration_s")
+
+
+@dataclass(frozen=True)
+class AnkleLoadConfig:
+    """Sect. 2.3: incremental known moments in both directions, settled IMU angle at each."""
+
+    max_moment_nm: float = 8.0
+    steps: int = 8
+    ramp_s: float = 0.5
+    hold_s: float = 0.7
+    average_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        positive(self.max_moment_nm, "max_moment_nm")
+        require(self.steps >= 1, "steps", "must be >= 1")
+        positive(self.ramp_s, "ramp_s")
+        positive(self.hold_s, "hold_s")
+        positive(self.average_s, "average_s")
+        require(self.average_s <= self.hold_s, "average_s", "must not exceed hold_s")
+
+
+@dataclass(frozen=True)
+class ShankReleaseConfig:
+    """Sect. 2.4: a cable load sets an initial angle in each direction and is cut."""
+
+    moment_nm: float = 4.0
+    ramp_s: float = 0.5
+    hold_s: float = 1.0
+    pre_release_s: float = 0.1
+    record_s: float = 1.5
+
+    def __post_init__(self) -> None:
+        positive(self.moment_nm, "moment_nm")
+        positive(self.ramp_s, "ramp_s")
+        positive(self.hold_s, "hold_s")
+        non_negative(self.pre_release_s, "pre_release_s")
+        positive(self.record_s, "record_s")
+
+
+@dataclass(frozen=True)
+class ThighTorsoConfig:
+    """Sect. 2.5: 11 and 10 sine cycles in 30 s, 6.0 and 2.5 Nm, four periods (120 s)."""
+
+    knee_amplitude_nm: float = 6.0
+    hip_amplitude_nm: float = 2.5
+    knee_cycles: int = 11
+    hip_cycles: int = 10
+    period_s: float = 30.0
+    periods: int = 4
+
+    def __post_init__(self) -> None:
+        non_negative(self.knee_amplitude_nm, "knee_amplitude_nm")
+        non_negative(self.hip_amplitude_nm, "hip_amplitude_nm")
+        require(self.knee_cycles >= 1 and self.hip_cycles >= 1, "knee_cycles", "cycles must be >= 1")
+        positive(self.period_s, "period_s")
+        require(self.periods >= 1, "periods", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class ExperimentsConfig:
+    crouch_to_stand: CrouchConfig = field(default_factory=CrouchConfig)
+    ankle_load: AnkleLoadConfig = field(default_factory=AnkleLoadConfig)
+    shank_release: ShankReleaseConfig = field(default_factory=ShankReleaseConfig)
+    thigh_torso_excitation: ThighTorsoConfig = field(default_factory=ThighTorsoConfig)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """How the rig runs (configs/rig/rig.yaml)."""
+
+    control_rate_hz: float = 500.0
+    substeps: int = 1
+    timing: Literal["lockstep", "realtime"] = "lockstep"
+    watchdog_periods: int = 25
+    fault_reaction_periods: int = 1
+    host_timeout_s: float = 0.25
+    boot_periods: int = 5
+    e2e_max_consecutive_errors: int = 5
+    e2e_max_delta_counter: int = 3
+    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    host: HostConfig = field(default_factory=HostConfig)
+    faults: FaultInjection = field(default_factory=FaultInjection)
+    experiments: ExperimentsConfig = field(default_factory=ExperimentsConfig)
+    chunk_periods: int = 250
+    trace: Literal["log", "asc", "none"] = "log"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        positive(self.control_rate_hz, "control_rate_hz")
+        require(self.substeps >= 1, "substeps", "must be >= 1")
+        require(self.watchdog_periods >= 1, "watchdog_periods", "must be >= 1")
+        require(self.fault_reaction_periods >= 0, "fault_reaction_periods", "must be >= 0")
+        positive(self.host_timeout_s, "host_timeout_s")
+        require(self.boot_periods >= 0, "boot_periods", "must be >= 0")
+        require(self.e2e_max_consecutive_errors >= 1, "e2e_max_consecutive_errors", "must be >= 1")
+        if not 1 <= self.e2e_max_delta_counter <= 14:
+            raise FieldError("e2e_max_delta_counter", "must be in [1, 14] (4-bit counter)")
+        require(self.chunk_periods >= 1, "chunk_periods", "must be >= 1")
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.control_rate_hz

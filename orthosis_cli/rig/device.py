@@ -1,0 +1,406 @@
+r"""The virtual orthosis: a CAN device with a state machine, a safety guard and a plant.
+
+States (``DeviceStatus.State``)::
+
+    boot --(boot_periods)--> ready --ENABLE--> enabled --DISABLE--> ready
+      any fault --> fault --(fault_reaction_periods)--> safe-off --RESET--> ready
+      e-stop, host lost --> safe-off
+
+* Enabling needs an explicit ``DeviceControl`` ENABLE in ``ready`` with no
+  latched fault.  Faults latch (``FaultFlags``) until RESET.
+* In ``fault`` and ``safe-off`` the actuator torque is zero.
+* Watchdog: in ``enabled``, every period without a valid torque command for a
+  leg holds that leg's last command (zero-order hold) and counts a missed
+  period; ``watchdog_periods`` missed in a row raise WATCHDOG.  So the torque is
+  zero at most ``watchdog_periods`` periods after the last valid command, and
+  the device is in safe-off ``fault_reaction_periods`` later.
+* Frames that fail their E2E check are rejected and counted;
+  ``e2e_max_consecutive_errors`` in a row raise E2E.
+* Host lost: no valid host frame for ``host_timeout_s`` of wall time.
+
+Timing: in ``lockstep`` every ``HostHeartbeat`` advances the device by one
+control period (deterministic, as fast as the host goes); in ``realtime`` the
+device runs on its own clock and counts the periods it finishes late.
+
+Each period the plant is integrated with ``substeps`` RK4 steps, the torque held
+per substep (after the motor model: chatter, torque-speed curve, the guard's
+limit).  Until the first ENABLE the standing and upside-down fixtures are held
+at their initial pose, as the experimenter holds the dummy.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import can
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.model import ModelParams
+from orthosis_cli.rig.config import RigConfig, Truth
+from orthosis_cli.rig.fixtures import FixtureName, Legs, leg_params
+from orthosis_cli.rig.protocol import Command, E2EError, Protocol, State
+from orthosis_cli.rig.safety import Fault, Guard
+from orthosis_cli.rig.sensors import Sensors
+
+Array = NDArray[Any]
+
+LEGS = ("Left", "Right")
+
+
+@dataclass
+class DeviceStats:
+    ticks: int = 0
+    missed_command_periods: int = 0
+    deadline_misses: int = 0
+    max_lateness_s: float = 0.0
+    tick_time_s: list[float] = field(default_factory=list)
+    torque_clamped_periods: int = 0
+
+    def as_dict(self) -> dict[str, Any]:
+        tt = np.asarray(self.tick_time_s) if self.tick_time_s else np.zeros(1)
+        return {
+            "ticks": self.ticks,
+            "missed_command_periods": self.missed_command_periods,
+            "deadline_misses": self.deadline_misses,
+            "deadline_miss_rate": self.deadline_misses / self.ticks if self.ticks else 0.0,
+            "max_lateness_s": self.max_lateness_s,
+            "tick_time_median_s": float(np.median(tt)),
+            "tick_time_max_s": float(tt.max()),
+            "torque_clamped_periods": self.torque_clamped_periods,
+        }
+
+
+class Device:
+    """The device side of the rig, attached to a python-can bus."""
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        cfg: RigConfig,
+        truth: Truth,
+        base_params: ModelParams,
+        fixture: FixtureName,
+        initial_q: Array,
+        *,
+        on_tick: Callable[[dict[str, Any]], None] | None = None,
+        on_event: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
+        self.bus = bus
+        self.cfg = cfg
+        self.truth = truth.effective()
+        left, right = leg_params(self.truth, self.truth.model or base_params)
+        self.fixture = fixture
+        self.legs = Legs(left, right, fixture, self.truth)
+        self.dt = cfg.period_s
+        self.rng = np.random.default_rng(cfg.seed + 1)
+        self.sensors = Sensors(self.truth.sensors, self.rng, self.legs.models[0].g)
+        self.guard = Guard(cfg.safety, self.dt)
+        self.proto = Protocol(max_delta=cfg.e2e_max_delta_counter)
+        q0 = np.asarray(initial_q, dtype=float).reshape(3)
+        if fixture == "upside-down":
+            q0 = np.array([self.legs.held_angle, q0[1], q0[2]])
+        self.q = np.tile(q0, (2, 1))
+        self.qd = np.zeros((2, 3))
+        self.qdd = np.zeros((2, 3))
+        self.applied = np.zeros((2, 2))
+        self.t = 0.0
+        self.tick_count = 0
+        self.state = State.BOOT
+        self.faults = 0
+        self.first_fault = 0
+        self._fault_ticks = 0
+        self.held = fixture in ("standing", "upside-down")
+        self.cmd = np.zeros((2, 2))
+        self._fresh = [False, False]
+        self._missed_run = 0
+        self.bench_moment = 0.0
+        self._e2e_run = 0
+        self._host_seen = False
+        self._last_host_rx = time.monotonic()
+        self.zmp_exits = 0
+        self.stats = DeviceStats()
+        self.events: list[dict[str, Any]] = []
+        self._on_tick = on_tick
+        self._on_event = on_event
+        self._chatter_phase = self.rng.uniform(0, 2 * math.pi, size=(2, 2))
+
+    # -- events and faults ------------------------------------------------------
+    def _event(self, kind: str, name: str, detail: str = "") -> None:
+        ev = {"t_s": self.t, "tick": self.tick_count, "source": "device", "kind": kind, "name": name, "detail": detail}
+        self.events.append(ev)
+        if self._on_event is not None:
+            self._on_event(ev)
+
+    def _set_state(self, s: State, why: str = "") -> None:
+        if s != self.state:
+            self.state = s
+            self._event("state", s.name.lower().replace("_", "-"), why)
+
+    def raise_fault(self, f: Fault, detail: str = "", *, immediate: bool = False) -> None:
+        """Latch a fault; the torque is zero from now on; safe-off follows."""
+        if self.faults & f.bit:
+            return
+        self.faults |= f.bit
+        if not self.first_fault:
+            self.first_fault = int(f)
+        self._event("fault", f.name.lower().replace("_", "-"), detail)
+        if self.state != State.SAFE_OFF:
+            if immediate or self.cfg.fault_reaction_periods == 0:
+                self._set_state(State.SAFE_OFF, f.name.lower())
+            elif self.state != State.FAULT:
+                self._fault_ticks = 0
+                self._set_state(State.FAULT, f.name.lower())
+
+    # -- receiving ----------------------------------------------------------------
+    def receive(self, msg: can.Message) -> None:
+        try:
+            fr = self.proto.decode(msg)
+        except E2EError as exc:
+            self._e2e_run += 1
+            if self._e2e_run >= self.cfg.e2e_max_consecutive_errors:
+                self.raise_fault(Fault.E2E, str(exc))
+            return
+        if fr is None or fr.name not in _HOST_FRAMES:
+            return
+        self._e2e_run = 0
+        self._host_seen = True
+        self._last_host_rx = time.monotonic()
+        s = fr.signals
+        if fr.name == "HostHeartbeat":
+            if self.cfg.timing == "lockstep":
+                self.tick()
+        elif fr.name in ("TorqueCmdLeft", "TorqueCmdRight"):
+            leg = 0 if fr.name == "TorqueCmdLeft" else 1
+            self.cmd[leg] = (s["KneeTorque"], s["HipTorque"])
+            self._fresh[leg] = True
+        elif fr.name == "BenchLoad":
+            self.bench_moment = s["Moment"]
+        elif fr.name == "DeviceControl":
+            self._control(Command(int(s["Command"])) if int(s["Command"]) in Command._value2member_map_ else None)
+
+    def _control(self, cmd: Command | None) -> None:
+        if cmd == Command.ENABLE:
+            if self.state == State.READY and not self.faults:
+                self.held = False
+                self._missed_run = 0
+                self._fresh = [False, False]
+                self.cmd[:] = 0.0
+                self._set_state(State.ENABLED, "enable command")
+            else:
+                self._event("info", "enable-refused", f"state {self.state.name.lower()}, faults {self.faults:#x}")
+        elif cmd == Command.DISABLE and self.state == State.ENABLED:
+            self._set_state(State.READY, "disable command")
+        elif cmd == Command.RESET and self.state in (State.FAULT, State.SAFE_OFF):
+            self.faults = 0
+            self.first_fault = 0
+            self._e2e_run = 0
+            self._set_state(State.READY, "reset command")
+        elif cmd == Command.ESTOP:
+            self.raise_fault(Fault.ESTOP, "e-stop command", immediate=True)
+
+    # -- one control period ---------------------------------------------------------
+    def _measure(self) -> tuple[Array, Array]:
+        qm = self.q.copy()
+        qdm = self.qd.copy()
+        qm[:, 1:] = self.sensors.angles(self.q[:, 1:])
+        qdm[:, 1:] = self.sensors.velocities(self.qd[:, 1:])
+        return qm, qdm
+
+    def _motor(self, u: Array, qd: Array, t: float, limit: Array) -> Array:
+        tr = self.truth
+        out = u.copy()
+        w = qd[:, 1:]
+        if tr.chatter.enabled:
+            c = tr.chatter
+            gate = (np.abs(w) < c.low_speed_rad_per_s) & (np.abs(u) > c.min_command_nm)
+            out = out + gate * c.amplitude_nm * np.sin(2 * math.pi * c.frequency_hz * t + self._chatter_phase)
+        if tr.motor.speed_limit:
+            w0 = math.radians(tr.motor.no_load_speed_deg_per_s)
+            fade = np.clip(1.0 - np.abs(w) / w0, 0.0, 1.0)
+            out = np.where(out * w > 0, out * fade, out)
+        out = np.where(np.abs(u) > 0, out, 0.0)  # no command, no current
+        return np.clip(out, -limit, limit)
+
+    def tick(self) -> None:
+        t0 = time.perf_counter()
+        cfg = self.cfg
+        if self.state == State.BOOT and self.tick_count >= cfg.boot_periods:
+            self._set_state(State.READY, "self-test passed")
+        qm, qdm = self._measure()
+        u = np.zeros((2, 2))
+        if self.state == State.ENABLED:
+            if not all(self._fresh):
+                self.stats.missed_command_periods += 1
+                self._missed_run += 1
+                if self._missed_run >= cfg.watchdog_periods:
+                    self.raise_fault(Fault.WATCHDOG, f"no valid torque command for {self._missed_run} periods")
+            else:
+                self._missed_run = 0
+            self._fresh = [False, False]
+            f = self.guard.check_state(qm, qdm, joint_limits=self.fixture == "standing")
+            if f is not None:
+                self.raise_fault(f, f"measured q={np.degrees(qm).round(1).tolist()} deg")
+        if self.state == State.ENABLED:
+            u, f = self.guard.torque(self.cmd)
+            if f is not None:
+                self.raise_fault(f, f"command {self.cmd.round(2).tolist()} Nm")
+                u = np.zeros((2, 2))
+        self._step(u)
+        if self.state == State.FAULT:
+            self._fault_ticks += 1
+            if self._fault_ticks >= cfg.fault_reaction_periods:
+                self._set_state(State.SAFE_OFF, "fault reaction done")
+        self.tick_count += 1
+        self.stats.ticks = self.tick_count
+        self.stats.torque_clamped_periods = self.guard.clamped
+        self._publish()
+        self.stats.tick_time_s.append(time.perf_counter() - t0)
+
+    def _step(self, u: Array) -> None:
+        h = self.dt / self.cfg.substeps
+        limit = self.guard.current_limit()
+        ext = None
+        if self.fixture == "foot-shank":
+            ext = np.zeros((2, 3))
+            ext[:, 0] = self.bench_moment
+        applied_sum = np.zeros((2, 2))
+        if self.held:
+            applied_sum[:] = 0.0
+            self.qdd = np.zeros((2, 3))
+        else:
+            for s in range(self.cfg.substeps):
+                ua = self._motor(u, self.qd, self.t + s * h, limit) if np.any(u) else np.zeros((2, 2))
+                applied_sum += ua
+                self.q, self.qd = self.legs.rk4(self.q, self.qd, ua, h, ext)
+            self.applied = applied_sum / self.cfg.substeps
+            self.qdd = self.legs.accel(self.q, self.qd, self.applied, ext)
+        if self.held:
+            self.applied = np.zeros((2, 2))
+        self.guard.account(self.applied)
+        self.t += self.dt
+        zmp = np.full(2, np.nan)
+        if self.fixture == "standing":
+            zmp = self.legs.zmp(self.q, self.qd, self.qdd)
+            inside = self.legs.in_support(zmp)
+            if not np.all(inside) and not self.held:
+                self.zmp_exits += 1
+                if self.zmp_exits == 1:
+                    self._event("info", "zmp-exit", f"zmp {np.round(zmp * 1000, 1).tolist()} mm")
+                if self.truth.feet == "free":
+                    self.raise_fault(Fault.BALANCE_LOST, "ZMP left the support region with the feet free")
+        if self._on_tick is not None:
+            self._on_tick(
+                {
+                    "t_s": self.t,
+                    "tick": self.tick_count + 1,
+                    "q": self.q.copy(),
+                    "qd": self.qd.copy(),
+                    "qdd": self.qdd.copy(),
+                    "u_applied": self.applied.copy(),
+                    "zmp_m": zmp,
+                    "bench_moment_nm": self.bench_moment,
+                    "state": int(self.state),
+                    "fault_flags": self.faults,
+                }
+            )
+
+    def _publish(self) -> None:
+        qm, qdm = self._measure()
+        send = self.bus.send
+        for leg, side in enumerate(LEGS):
+            send(
+                self.proto.encode(
+                    f"JointState{side}",
+                    {
+                        "KneeAngle": qm[leg, 1],
+                        "HipAngle": qm[leg, 2],
+                        "KneeVelocity": qdm[leg, 1],
+                        "HipVelocity": qdm[leg, 2],
+                    },
+                )
+            )
+        gyro, fx, fy = self.sensors.imu(self.q[0, 0], self.qd[0, 0], self.qdd[0, 0])
+        send(self.proto.encode("Imu", {"GyroZ": gyro, "AccX": fx, "AccY": fy}))
+        send(
+            self.proto.encode(
+                "DeviceStatus",
+                {
+                    "State": int(self.state),
+                    "Fault": self.first_fault,
+                    "FaultFlags": self.faults,
+                    "Tick": self.tick_count & 0xFFFF,
+                    "MissedCommands": self.stats.missed_command_periods & 0xFF,
+                },
+            )
+        )
+
+    def publish_status(self) -> None:
+        """A status frame outside the period (for a host that connects to a stopped device)."""
+        self.bus.send(
+            self.proto.encode(
+                "DeviceStatus",
+                {
+                    "State": int(self.state),
+                    "Fault": self.first_fault,
+                    "FaultFlags": self.faults,
+                    "Tick": self.tick_count & 0xFFFF,
+                    "MissedCommands": self.stats.missed_command_periods & 0xFF,
+                },
+            )
+        )
+
+    # -- running ----------------------------------------------------------------------
+    def service(self) -> None:
+        """Handle every frame waiting on the bus (lock-step, same thread as the host)."""
+        while True:
+            msg = self.bus.recv(timeout=0.0)
+            if msg is None:
+                return
+            self.receive(msg)
+
+    def _check_host(self) -> None:
+        if (
+            self._host_seen
+            and self.state != State.SAFE_OFF
+            and time.monotonic() - self._last_host_rx > self.cfg.host_timeout_s
+        ):
+            self.raise_fault(Fault.HOST_LOST, f"no host frame for {self.cfg.host_timeout_s:g} s", immediate=True)
+            self.publish_status()
+
+    def serve_forever(self, stop: threading.Event) -> None:
+        """Run until ``stop`` is set: lock-step on host heartbeats, or real time on the device's clock."""
+        if self.cfg.timing == "lockstep":
+            while not stop.is_set():
+                msg = self.bus.recv(timeout=0.02)
+                if msg is not None:
+                    self.receive(msg)
+                else:
+                    self._check_host()
+            return
+        period = self.dt
+        deadline = time.perf_counter() + period
+        while not stop.is_set():
+            self.service()  # whatever arrived, even when the device is behind its clock
+            while True:
+                remaining = deadline - time.perf_counter()
+                if remaining <= 0:
+                    break
+                msg = self.bus.recv(timeout=remaining)
+                if msg is not None:
+                    self.receive(msg)
+            self._check_host()
+            late = time.perf_counter() - deadline
+            self.stats.max_lateness_s = max(self.stats.max_lateness_s, late)
+            self.tick()
+            if time.perf_counter() > deadline + period:
+                self.stats.deadline_misses += 1
+            deadline += period
+
+
+_HOST_FRAMES = frozenset({"HostHeartbeat", "TorqueCmdLeft", "TorqueCmdRight", "BenchLoad", "DeviceControl"})

@@ -1,0 +1,259 @@
+r"""The rig's experiments, each a host-side script over the bus.
+
+* ``crouch-to-stand`` (Sect. 5): the standing fixture, crouched at rest
+  (``initial_deg`` from upright, Sect. 4.1's balanced pose); the controller
+  runs on the host's estimates for ``duration_s``.
+* ``ankle-load`` (Sect. 2.3): the foot-shank fixture; the bench applies known
+  ankle moments, ramped to each of ``steps`` levels up to ``max_moment_nm`` in
+  the dorsiflexion and then the plantarflexion direction; the settled IMU angle
+  (mean of the last ``average_s`` of each hold) is recorded with each load.
+* ``shank-release`` (Sect. 2.4): the same fixture; a cable load of
+  ``moment_nm`` sets an initial angle in each direction and is cut; the free
+  response is recorded (``pre_release_s`` before the cut, ``record_s`` after).
+* ``thigh-torso-excitation`` (Sect. 2.5): the upside-down fixture, shank
+  grounded; open-loop torques :math:`u_2 = A_k\sin(2\pi n_k t/T)`,
+  :math:`u_3 = -A_h\sin(2\pi n_h t/T)` (11 and 10 cycles in T = 30 s, 6.0 and
+  2.5 Nm, out of phase at the start, in phase mid-period), four periods.
+
+The IMU angle of the foot-shank experiments is expressed in the foot frame of
+Eq. 8: :math:`\theta = (\hat q_1 - \pi/2) + \theta^*`, with :math:`\theta^*` the
+zero-moment angle of the host's model (the unloaded foot rests near it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.control.controllers import Controller
+from orthosis_cli.errors import RigError
+from orthosis_cli.model import Model
+from orthosis_cli.rig.fixtures import FixtureName
+from orthosis_cli.rig.host import Estimate, Host, Observation
+from orthosis_cli.rig.protocol import Command, State
+
+Array = NDArray[Any]
+
+ExperimentName = Literal["crouch-to-stand", "ankle-load", "shank-release", "thigh-torso-excitation"]
+EXPERIMENTS: tuple[ExperimentName, ...] = ("crouch-to-stand", "ankle-load", "shank-release", "thigh-torso-excitation")
+FIXTURE_OF: dict[str, FixtureName] = {
+    "crouch-to-stand": "standing",
+    "ankle-load": "foot-shank",
+    "shank-release": "foot-shank",
+    "thigh-torso-excitation": "upside-down",
+}
+#: periods recorded after the device left ``enabled`` (to show the torque at zero)
+TAIL_PERIODS = 10
+#: how long the host waits for the device to report ``enabled`` after ENABLE
+ENABLE_TIMEOUT_S = 0.5
+
+
+@dataclass
+class HostLog:
+    """Per-period host rows (also streamed by the recorder when one is attached)."""
+
+    rows: list[dict[str, Any]] = field(default_factory=list)
+
+    def array(self, key: str) -> Array:
+        return np.stack([np.asarray(r[key]) for r in self.rows]) if self.rows else np.zeros((0,))
+
+
+def _row(host: Host, t: float, obs: Observation, est: Estimate, u: Array, guard: Array, bench: float) -> dict[str, Any]:
+    return {
+        "t_s": t,
+        "tick": obs.tick,
+        "q": est.q,
+        "qd": est.qd,
+        "u_cmd": u,
+        "guard": guard,
+        "imu": obs.imu,
+        "bench_moment_nm": bench,
+        "state": int(obs.state),
+        "fault_flags": obs.fault_flags,
+        "complete": obs.complete,
+    }
+
+
+def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink: Any = None) -> HostLog:
+    """Enable, run the controller on the host's estimates, disable."""
+    log = HostLog()
+    fi = host.cfg.faults
+    obs = host.bring_up()
+    t0 = host.t
+    est: Estimate | None = None
+    stopped = False
+    estopped = False
+    tail = 0
+    first = True
+    seen_enabled = False
+    while True:
+        t = host.t - t0
+        est = host.estimate(obs, est)
+        u = np.zeros((2, 2))
+        guard = np.zeros((2, 2), dtype=bool)
+        seen_enabled = seen_enabled or obs.state == State.ENABLED
+        # in real time the first periods after ENABLE may still report ready
+        enabled = first or obs.state == State.ENABLED or (obs.state == State.READY and not seen_enabled)
+        if not first and not seen_enabled and t > ENABLE_TIMEOUT_S:
+            raise RigError(f"device did not enable within {ENABLE_TIMEOUT_S:g} s (state {obs.state.name.lower()})")
+        if enabled:
+            u, guard = host.chatter_guard(np.asarray(controller.torques(est.q, est.qd), dtype=float), est)
+            if fi.estop_at_s is not None and t >= fi.estop_at_s and not estopped:
+                host.send_control(Command.ESTOP)
+                estopped = True
+            if fi.stop_commands_after_s is not None and t >= fi.stop_commands_after_s:
+                if not stopped:
+                    host.event("inject", "commands-stopped")
+                    stopped = True
+            else:
+                u = u + fi.torque_offset_nm
+                if first:
+                    host.send_control(Command.ENABLE)
+                host.send_torques(u)
+        first = False
+        row = _row(host, t, obs, est, u if enabled and not stopped else np.zeros((2, 2)), guard, 0.0)
+        log.rows.append(row)
+        if sink is not None:
+            sink(row)
+        if not enabled:
+            tail += 1
+            if tail > TAIL_PERIODS:
+                break
+        if t >= duration_s - 1e-9:
+            break
+        obs = host.wait()
+    if host.state == State.ENABLED:
+        host.send_control(Command.DISABLE)
+        host.wait()
+    return log
+
+
+def ankle_load(host: Host, model: Model, cfg: Any, sink: Any = None) -> dict[str, Array]:
+    """Known moments in both directions; settled IMU angle (foot frame) at each."""
+    host.bring_up()
+    dt = host.dt
+    theta_star = model.ankle.theta_star
+    n_ramp = max(round(cfg.ramp_s / dt), 1)
+    n_hold = max(round(cfg.hold_s / dt), 1)
+    n_avg = max(round(cfg.average_s / dt), 1)
+    moments, angles, dirs = [], [], []
+    est: Estimate | None = None
+    current = 0.0
+    levels = [cfg.max_moment_nm * (i + 1) / cfg.steps for i in range(cfg.steps)]
+
+    def run_to(target: float) -> float:
+        nonlocal current, est
+        start = current
+        samples = []
+        for k in range(n_ramp + n_hold):
+            m = start + (target - start) * min((k + 1) / n_ramp, 1.0)
+            host.send_bench(m)
+            obs = host.wait()
+            est = host.estimate(obs, est)
+            if sink is not None:
+                sink(_row(host, host.t, obs, est, np.zeros((2, 2)), np.zeros((2, 2), bool), m))
+            if k >= n_ramp + n_hold - n_avg:
+                samples.append(est.q[0, 0])
+        current = target
+        return float(np.mean(samples))
+
+    moments.append(0.0)
+    angles.append(run_to(0.0) - math.pi / 2 + theta_star)
+    dirs.append(1)
+    for direction in (1, -1):
+        for m in levels:
+            q1 = run_to(direction * m)
+            moments.append(direction * m)
+            angles.append(q1 - math.pi / 2 + theta_star)
+            dirs.append(direction)
+        run_to(0.0)
+    return {
+        "moment_nm": np.asarray(moments),
+        "angle_rad": np.asarray(angles),
+        "direction": np.asarray(dirs, dtype=np.int8),
+    }
+
+
+def shank_release(host: Host, model: Model, cfg: Any, sink: Any = None) -> list[dict[str, Any]]:
+    """A cable load in each direction, then the cut; the free response in the foot frame."""
+    host.bring_up()
+    dt = host.dt
+    theta_star = model.ankle.theta_star
+    n_ramp = max(round(cfg.ramp_s / dt), 1)
+    n_hold = max(round(cfg.hold_s / dt), 1)
+    n_pre = round(cfg.pre_release_s / dt)
+    n_rec = max(round(cfg.record_s / dt), 1)
+    est: Estimate | None = None
+    trials = []
+    for direction in (1, -1):
+        target = direction * cfg.moment_nm
+        t_rec: list[float] = []
+        a_rec: list[float] = []
+        for k in range(n_ramp + n_hold + n_rec):
+            if k < n_ramp:
+                m = target * (k + 1) / n_ramp
+            elif k < n_ramp + n_hold:
+                m = target
+            else:
+                m = 0.0  # the cable is cut
+            host.send_bench(m)
+            obs = host.wait()
+            est = host.estimate(obs, est)
+            if sink is not None:
+                sink(_row(host, host.t, obs, est, np.zeros((2, 2)), np.zeros((2, 2), bool), m))
+            # the observation after sending load m at step k shows the state one period later
+            if k + 1 >= n_ramp + n_hold - n_pre:
+                t_rec.append(len(t_rec) * dt)
+                a_rec.append(est.q[0, 0] - math.pi / 2 + theta_star)
+        trials.append(
+            {
+                "t_s": np.asarray(t_rec),
+                "angle_rad": np.asarray(a_rec),
+                "release_time_s": n_pre * dt,
+                "direction": direction,
+            }
+        )
+    return trials
+
+
+def excitation(t: Array | float, cfg: Any) -> Array:
+    """The excitation torques [knee, hip] of Sect. 2.5 at time(s) t."""
+    tt = np.asarray(t, dtype=float)
+    uk = cfg.knee_amplitude_nm * np.sin(2 * math.pi * cfg.knee_cycles * tt / cfg.period_s)
+    uh = -cfg.hip_amplitude_nm * np.sin(2 * math.pi * cfg.hip_cycles * tt / cfg.period_s)
+    return np.stack([uk, uh], axis=-1)
+
+
+def thigh_torso_excitation(host: Host, shank_angle: float, cfg: Any, sink: Any = None) -> dict[str, Array]:
+    """Open-loop excitation of the upside-down double pendulum; angles in Eq. 10's frame."""
+    obs = host.bring_up()
+    dt = host.dt
+    n = round(cfg.period_s * cfg.periods / dt)
+    est: Estimate | None = None
+    ts, qs, us = [], [], []
+    for k in range(n + 1):
+        t = k * dt
+        est = host.estimate(obs, est)
+        if k > 0 and obs.state != State.ENABLED:
+            host.event("abort", "device-not-enabled", obs.state.name.lower())
+            break
+        ts.append(t)
+        qs.append([shank_angle + est.q[0, 1], est.q[0, 2]])
+        u = excitation(t, cfg)
+        us.append(u)
+        if sink is not None:
+            sink(_row(host, t, obs, est, np.tile(u, (2, 1)), np.zeros((2, 2), bool), 0.0))
+        if k == n:
+            break
+        if k == 0:
+            host.send_control(Command.ENABLE)
+        host.send_torques(np.tile(u, (2, 1)))
+        obs = host.wait()
+    if host.state == State.ENABLED:
+        host.send_control(Command.DISABLE)
+        host.wait()
+    return {"t_s": np.asarray(ts), "q_rad": np.asarray(qs), "u_nm": np.asarray(us)}

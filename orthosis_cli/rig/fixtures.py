@@ -1,0 +1,144 @@
+r"""The device's mechanics: two legs, or one of the identification fixtures, all on :class:`Plant`.
+
+Every fixture steps the project's own dynamics (:meth:`Plant.rhs` and the mass
+matrix of the same :class:`Model`), so there is one dynamics code path with
+``simulate``.  A fixture that holds joints solves only the free rows of
+:math:`M\ddot q = u - F - h - G` with the held joints at rest
+(:func:`constrained_accel`):
+
+* ``standing`` — both legs, every joint free (Sect. 5); the feet on the ground.
+* ``foot-shank`` — the tabletop fixture of Sect. 2.3-2.4: the shank alone on
+  the prosthetic foot (Eq. 9).  The model's links 2-3 are given zero mass moment
+  and a vanishing inertia (1e-12 kg m²), and Table 4's shank parameters replace
+  :math:`\Phi_1, \Phi_2`; only the ankle row is solved, with the bench load
+  added to it.
+* ``upside-down`` — the frame of Sect. 2.5 with the shank grounded: the ankle
+  is held at ``upside_down_shank_angle_deg`` (-90 deg: the thigh and torso hang
+  below), and only the knee and hip rows are solved.  That is the double
+  pendulum of Eq. 10 with its :math:`q_1` = the thigh angle from the horizontal
+  = shank angle + knee angle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.model import Model, ModelParams
+from orthosis_cli.model.params import Inertial
+from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.rig.config import Truth
+
+Array = NDArray[Any]
+
+FixtureName = Literal["standing", "foot-shank", "upside-down"]
+FIXTURES: tuple[FixtureName, ...] = ("standing", "foot-shank", "upside-down")
+FREE_JOINTS: dict[str, tuple[int, ...]] = {"standing": (0, 1, 2), "foot-shank": (0,), "upside-down": (1, 2)}
+#: inertia standing in for the absent links of the foot-shank fixture
+ABSENT_INERTIA_KG_M2 = 1e-12
+
+
+def leg_params(truth: Truth, base: ModelParams) -> tuple[ModelParams, ModelParams]:
+    """(left, right) model parameters of the device: extra Coulomb friction and the right leg's asymmetry."""
+    t = truth.effective()
+    fr = base.friction
+    if t.extra_friction.enabled:
+        fr = replace(
+            fr,
+            knee_coulomb_nm=fr.knee_coulomb_nm + t.extra_friction.knee_coulomb_nm,
+            hip_coulomb_nm=fr.hip_coulomb_nm + t.extra_friction.hip_coulomb_nm,
+        )
+    left = replace(base, friction=fr)
+    s, f = t.legs.right_phi_scale, t.legs.right_friction_scale
+    if s == 1.0 and f == 1.0:
+        return left, left
+    inertial = Inertial(*(s * v for v in base.inertial.as_tuple()))
+    rf = fr.as_tuple()
+    right = replace(left, inertial=inertial, friction=type(fr)(*(f * v for v in rf)))
+    return left, right
+
+
+def shank_only(params: ModelParams, truth: Truth) -> ModelParams:
+    """The foot-shank fixture's parameters: Table 4's shank, links 2-3 absent."""
+    fx = truth.fixture
+    eps = ABSENT_INERTIA_KG_M2
+    return replace(
+        params,
+        inertial=Inertial(fx.shank_mass_moment_kg_m, fx.shank_inertia_kg_m2, 0.0, eps, 0.0, eps),
+    )
+
+
+def constrained_accel(
+    plant: Plant, q: Array, qd: Array, u_act: Array, free: tuple[int, ...], external: Array | None = None
+) -> Array:
+    """Accelerations with the joints not in ``free`` held at rest: solve only the free rows.
+
+    ``external`` (..., 3) is added to the right-hand side (the bench load).
+    """
+    rhs = plant.rhs(q, qd, u_act)
+    if external is not None:
+        rhs = rhs + external
+    if len(free) == 3:
+        from orthosis_cli.model.pendulum import solve3
+
+        return solve3(plant.model.mass_matrix(q), rhs)
+    M = plant.model.mass_matrix(q)
+    idx = np.array(free)
+    sub = M[..., idx[:, None], idx[None, :]]
+    acc = np.zeros_like(rhs)
+    acc[..., idx] = np.linalg.solve(sub, rhs[..., idx, None])[..., 0]
+    return acc
+
+
+class Legs:
+    """Two legs (a batch of two states) stepped with fixed-step RK4."""
+
+    def __init__(self, left: ModelParams, right: ModelParams, fixture: FixtureName, truth: Truth) -> None:
+        self.fixture = fixture
+        self.free = FREE_JOINTS[fixture]
+        if fixture == "foot-shank":
+            left, right = shank_only(left, truth), shank_only(right, truth)
+        opts = PlantOptions()
+        self.models = [Model(left)] if left is right else [Model(left), Model(right)]
+        self.plants = [Plant(m, opts) for m in self.models]
+        self.held_angle = math.radians(truth.fixture.upside_down_shank_angle_deg)
+
+    def model(self, leg: int) -> Model:
+        return self.models[min(leg, len(self.models) - 1)]
+
+    def accel(self, q: Array, qd: Array, u: Array, external: Array | None = None) -> Array:
+        """(2, 3) accelerations for (2, 3) states and (2, 2) actuator torques."""
+        if len(self.plants) == 1:
+            return constrained_accel(self.plants[0], q, qd, u, self.free, external)
+        out = np.empty_like(q)
+        for i, p in enumerate(self.plants):
+            ext = None if external is None else external[i]
+            out[i] = constrained_accel(p, q[i], qd[i], u[i], self.free, ext)
+        return out
+
+    def rk4(self, q: Array, qd: Array, u: Array, h: float, external: Array | None = None) -> tuple[Array, Array]:
+        """One RK4 step of length ``h`` with the torque held (zero-order hold)."""
+        k1v = self.accel(q, qd, u, external)
+        k1q = qd
+        k2q = qd + 0.5 * h * k1v
+        k2v = self.accel(q + 0.5 * h * k1q, k2q, u, external)
+        k3q = qd + 0.5 * h * k2v
+        k3v = self.accel(q + 0.5 * h * k2q, k3q, u, external)
+        k4q = qd + h * k3v
+        k4v = self.accel(q + h * k3q, k4q, u, external)
+        qn = q + h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        qdn = qd + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        return qn, qdn
+
+    def zmp(self, q: Array, qd: Array, qdd: Array) -> Array:
+        """Anterior-positive ZMP of each leg (standing fixture), (2,) m."""
+        if len(self.models) == 1:
+            return np.asarray(self.models[0].zmp(q, qd, qdd))
+        return np.array([float(m.zmp(q[i], qd[i], qdd[i])) for i, m in enumerate(self.models)])
+
+    def in_support(self, zmp: Array) -> Array:
+        return np.asarray(self.models[0].in_support(zmp))

@@ -1,0 +1,130 @@
+"""Streaming HDF5 output of a rig run, and the CAN trace next to it.
+
+The run-rig output is the one artefact that is *not* written to a temporary
+file and renamed: a crash or Ctrl-C must keep everything recorded so far.  The
+file is created at its final path (after the usual refusal of an existing
+output without ``--overwrite``) with root attribute ``complete = False``; rows
+are buffered and appended to resizable datasets every ``chunk_periods``
+periods, followed by a flush.  ``complete`` is set True only when the run
+ended normally and the metrics are written; a reader must check it.
+
+Layout (``kind = orthosis/rig-run``):
+
+* ``/host/*`` — what the host saw and commanded, one row per period;
+* ``/truth/*`` — the device's ground truth (only when the device runs in this
+  process, i.e. the ``virtual`` transport);
+* ``/events`` — JSON lines: state changes, faults, commands, E2E rejections;
+* ``/metrics/<name>`` — attributes as ``simulate``'s metrics;
+* root attributes ``timing`` and ``stats`` (JSON).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import can
+import numpy as np
+
+from orthosis_cli.artefacts import Provenance, check_output
+
+
+class RunRecorder:
+    """Append-only, chunk-flushed HDF5 writer."""
+
+    def __init__(self, path: str | Path, prov: Provenance, chunk: int, overwrite: bool = False) -> None:
+        import h5py
+
+        self.path = check_output(path, overwrite)
+        self.fh = h5py.File(self.path, "w")
+        for k, v in prov.as_attrs().items():
+            self.fh.attrs[k] = v
+        self.fh.attrs["complete"] = False
+        self.chunk = chunk
+        self._rows: dict[str, dict[str, list[Any]]] = {"host": {}, "truth": {}}
+        self._events: list[str] = []
+        self._n = 0
+        self.fh.flush()
+
+    def row(self, group: str, values: dict[str, Any]) -> None:
+        buf = self._rows[group]
+        for k, v in values.items():
+            buf.setdefault(k, []).append(np.asarray(v))
+        if group == "host":
+            self._n += 1
+            if self._n % self.chunk == 0:
+                self.flush()
+
+    def event(self, ev: dict[str, Any]) -> None:
+        self._events.append(json.dumps(ev, default=float))
+
+    def flush(self) -> None:
+        import h5py
+
+        for group, buf in self._rows.items():
+            for k, rows in buf.items():
+                if not rows:
+                    continue
+                arr = np.stack(rows)
+                name = f"{group}/{k}"
+                if name not in self.fh:
+                    self.fh.create_dataset(
+                        name,
+                        shape=(0, *arr.shape[1:]),
+                        maxshape=(None, *arr.shape[1:]),
+                        dtype=arr.dtype,
+                        chunks=(max(self.chunk, 1), *arr.shape[1:]),
+                    )
+                ds = self.fh[name]
+                n = ds.shape[0]
+                ds.resize(n + arr.shape[0], axis=0)
+                ds[n:] = arr
+                rows.clear()
+        if self._events:
+            if "events" not in self.fh:
+                self.fh.create_dataset("events", shape=(0,), maxshape=(None,), dtype=h5py.string_dtype(), chunks=(64,))
+            ds = self.fh["events"]
+            n = ds.shape[0]
+            ds.resize(n + len(self._events), axis=0)
+            ds[n:] = self._events
+            self._events.clear()
+        self.fh.flush()
+
+    def attrs(self, **values: Any) -> None:
+        for k, v in values.items():
+            self.fh.attrs[k] = v if isinstance(v, (int, float, str, bool)) else json.dumps(v, default=float)
+
+    def metrics(self, name: str, values: dict[str, Any]) -> None:
+        g = self.fh.require_group(f"metrics/{name}")
+        for k, v in values.items():
+            g.attrs[k] = np.nan if v is None else v
+
+    def close(self, complete: bool) -> None:
+        self.flush()
+        self.fh.attrs["complete"] = bool(complete)
+        self.fh.flush()
+        self.fh.close()
+
+
+def trace_path(out: str | Path, fmt: str) -> Path:
+    """The CAN trace next to the output: same stem, ``.log`` (candump) or ``.asc``."""
+    return Path(out).with_suffix(f".{fmt}")
+
+
+class Trace:
+    """CAN trace via python-can's writers; every frame the host sent or received."""
+
+    def __init__(self, path: Path, fmt: str) -> None:
+        self.path = path
+        self.writer: can.Listener = can.CanutilsLogWriter(str(path)) if fmt == "log" else can.ASCWriter(str(path))
+
+    def __call__(self, msg: can.Message) -> None:
+        if not msg.timestamp:
+            import time
+
+            msg.timestamp = time.time()
+        self.writer.on_message_received(msg)
+
+    def close(self) -> None:
+        self.writer.stop()

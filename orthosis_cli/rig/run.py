@@ -1,0 +1,238 @@
+"""``run-rig`` as a library call: transport, device (when in-process), host, experiment, outputs."""
+
+from __future__ import annotations
+
+import math
+import threading
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml
+from orthosis_cli.control.controllers import Controller
+from orthosis_cli.errors import ConfigError, InterruptedRunError, RigError
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.rig import experiments as ex
+from orthosis_cli.rig.config import RigConfig, Truth
+from orthosis_cli.rig.device import Device
+from orthosis_cli.rig.host import Host
+from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
+from orthosis_cli.rig.transports import Transport, open_bus
+from orthosis_cli.sim.metrics import trajectory_metrics
+
+RUN_KIND = "orthosis/rig-run"
+DATASET_KIND = "orthosis/dataset"
+
+
+@dataclass(frozen=True)
+class RigRunSpec:
+    experiment: ex.ExperimentName
+    transport: Transport = "virtual"
+    channel: str | None = None
+    bitrate: int = 1_000_000
+
+
+def initial_pose(cfg: RigConfig) -> np.ndarray:
+    d = cfg.experiments.crouch_to_stand.initial_deg
+    return np.array([math.pi / 2 + math.radians(d[0]), math.radians(d[1]), math.radians(d[2])])
+
+
+def make_device(bus: Any, cfg: RigConfig, truth: Truth, model: Model, experiment: str, **kw: Any) -> Device:
+    fixture = ex.FIXTURE_OF[experiment]
+    q0 = initial_pose(cfg) if fixture == "standing" else np.array([math.pi / 2, 0.0, 0.0])
+    return Device(bus, cfg, truth, model.params, fixture, q0, **kw)
+
+
+def host_metrics(model: Model, t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> dict[str, Any]:
+    """Metrics of the host's view; the ZMP from accelerations of the dynamics model (as in Sect. 5)."""
+    qdd = Plant(model, PlantOptions()).accel(q, qd, u)
+    zmp = model.zmp(q, qd, qdd)
+    a = model.params.assumptions
+    return trajectory_metrics(t, q, u, zmp, (a.support_heel_m, a.support_toe_m)).as_dict()
+
+
+def run_rig(
+    model: Model,
+    controller: Controller | None,
+    spec: RigRunSpec,
+    cfg: RigConfig,
+    truth: Truth,
+    out: str | Path,
+    *,
+    overwrite: bool = False,
+    inputs: tuple[str | Path | None, ...] = (),
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run one experiment on the rig and write its outputs; returns a summary."""
+    if spec.experiment == "crouch-to-stand" and controller is None:
+        raise ConfigError("crouch-to-stand: --controller is required")
+    out = Path(out)
+    artefacts.check_output(out, overwrite)
+    config_yaml = "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth)
+    in_process = spec.transport == "virtual"
+    channel = spec.channel or f"orthosis-rig-{uuid.uuid4().hex[:8]}"
+    host_bus = open_bus(spec.transport, channel if in_process else spec.channel, spec.bitrate)
+    device_bus = open_bus("virtual", channel) if in_process else None
+    trace = Trace(trace_path(out, cfg.trace), cfg.trace) if cfg.trace != "none" else None
+    recorder: RunRecorder | None = None
+    device: Device | None = None
+    stop = threading.Event()
+    thread: threading.Thread | None = None
+    complete = False
+    try:
+        if spec.experiment == "crouch-to-stand":
+            prov = artefacts.Provenance.for_inputs(
+                RUN_KIND, list(inputs), config_yaml, experiment=spec.experiment, transport=spec.transport
+            )
+            recorder = RunRecorder(out, prov, cfg.chunk_periods, overwrite)
+        rec = recorder
+
+        def truth_sink(r: dict[str, Any]) -> None:
+            if rec is not None:
+                rec.row("truth", r)
+
+        def event_sink(e: dict[str, Any]) -> None:
+            if rec is not None:
+                rec.event(e)
+
+        pump = None
+        if device_bus is not None:
+            device = make_device(
+                device_bus, cfg, truth, model, spec.experiment, on_tick=truth_sink, on_event=event_sink
+            )
+            if cfg.timing == "lockstep":
+                pump = device.service
+            else:
+                thread = threading.Thread(target=device.serve_forever, args=(stop,), daemon=True)
+                thread.start()
+        host = Host(host_bus, cfg, pump=pump, trace=trace, on_event=event_sink)
+
+        def host_sink(r: dict[str, Any]) -> None:
+            if rec is not None:
+                rec.row("host", r)
+
+        if progress:
+            progress(f"run-rig: {spec.experiment} over {spec.transport} ({cfg.timing}, {cfg.control_rate_hz:g} Hz)")
+        result: Any
+        if spec.experiment == "crouch-to-stand":
+            assert controller is not None
+            result = ex.crouch_to_stand(host, controller, cfg.experiments.crouch_to_stand.duration_s, host_sink)
+        elif spec.experiment == "ankle-load":
+            result = ex.ankle_load(host, model, cfg.experiments.ankle_load)
+        elif spec.experiment == "shank-release":
+            result = ex.shank_release(host, model, cfg.experiments.shank_release)
+        else:
+            shank = math.radians(truth.fixture.upside_down_shank_angle_deg)
+            result = ex.thigh_torso_excitation(host, shank, cfg.experiments.thigh_torso_excitation)
+        stop.set()
+        if thread is not None:
+            thread.join(timeout=2.0)
+        summary: dict[str, Any] = {
+            "out": str(out),
+            "experiment": spec.experiment,
+            "transport": spec.transport,
+            "timing": cfg.timing,
+            "control_rate_hz": cfg.control_rate_hz,
+            "host": host.stats.as_dict(),
+            "host_e2e": host.proto.stats.as_dict(),
+        }
+        if trace is not None:
+            summary["trace"] = str(trace.path)
+        if device is not None:
+            summary["device"] = device.stats.as_dict()
+            summary["device_e2e"] = device.proto.stats.as_dict()
+            summary["device_state"] = device.state.name.lower()
+            summary["device_faults"] = device.faults
+        if recorder is not None:
+            _finish_run(recorder, model, result, host, device, summary)
+        else:
+            _write_dataset(out, spec.experiment, result, cfg, truth, inputs, config_yaml, overwrite)
+        complete = True
+        return summary
+    except KeyboardInterrupt:
+        raise InterruptedRunError(f"{out}: interrupted; the data recorded so far was kept (complete = False)") from None
+    finally:
+        stop.set()
+        if thread is not None:
+            thread.join(timeout=2.0)
+        if recorder is not None:
+            recorder.close(complete)
+        if trace is not None:
+            trace.close()
+        host_bus.shutdown()
+        if device_bus is not None:
+            device_bus.shutdown()
+
+
+def _finish_run(
+    rec: RunRecorder, model: Model, log: ex.HostLog, host: Host, device: Device | None, summary: dict[str, Any]
+) -> None:
+    rec.flush()
+    t = log.array("t_s")
+    if len(t) < 2:
+        raise RigError("the run recorded fewer than two periods")
+    q, qd, u = log.array("q"), log.array("qd"), log.array("u_cmd")
+    metrics: dict[str, Any] = {"host_left": host_metrics(model, t, q[:, 0], qd[:, 0], u[:, 0])}
+    if device is not None and "q" in rec.fh.get("truth", {}):
+        tr = rec.fh["truth"]
+        tick = np.asarray(rec.fh["host/tick"])
+        ttick = np.asarray(tr["tick"])
+        sel = np.isin(ttick, tick)
+        tq, tu, tz = np.asarray(tr["q"])[sel], np.asarray(tr["u_applied"])[sel], np.asarray(tr["zmp_m"])[sel]
+        tt = (ttick[sel] - tick[0]) * host.dt
+        a = model.params.assumptions
+        for leg, name in enumerate(("left", "right")):
+            metrics[f"truth_{name}"] = trajectory_metrics(
+                tt, tq[:, leg], tu[:, leg], tz[:, leg], (a.support_heel_m, a.support_toe_m)
+            ).as_dict()
+    for name, m in metrics.items():
+        rec.metrics(name, m)
+    summary["metrics"] = metrics
+    rec.attrs(
+        timing={k: v for k, v in summary.get("device", {}).items()} | {"host": summary["host"]},
+        stats=summary,
+        enable_tick=int(log.rows[0]["tick"]),
+        period_s=host.dt,
+    )
+
+
+def _write_dataset(
+    out: Path,
+    experiment: str,
+    result: Any,
+    cfg: RigConfig,
+    truth: Truth,
+    inputs: tuple[str | Path | None, ...],
+    config_yaml: str,
+    overwrite: bool,
+) -> None:
+    prov = artefacts.Provenance.for_inputs(
+        DATASET_KIND,
+        list(inputs),
+        config_yaml,
+        experiment=experiment,
+        sample_rate_hz=cfg.control_rate_hz,
+        truth_yaml=dump_yaml(truth),
+        seed=cfg.seed,
+    )
+    with artefacts.write_h5(out, prov, overwrite) as fh:
+        if experiment == "ankle-load":
+            for key in ("moment_nm", "angle_rad", "direction"):
+                fh[key] = result[key]
+        elif experiment == "shank-release":
+            for k, trial in enumerate(result):
+                g = fh.create_group(f"trials/{k}")
+                g["t_s"] = trial["t_s"]
+                g["angle_rad"] = trial["angle_rad"]
+                g.attrs["release_time_s"] = float(trial["release_time_s"])
+                g.attrs["direction"] = int(trial["direction"])
+        else:
+            fh["t_s"] = result["t_s"]
+            fh["q_rad"] = result["q_rad"]
+            fh["u_nm"] = result["u_nm"]

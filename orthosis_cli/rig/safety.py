@@ -1,0 +1,99 @@
+r"""The device's safety limits, as data applied in one guard.
+
+:class:`Guard` is the only place where limits act.  Each period it
+
+* clamps each actuator torque to its current limit: the peak rating
+  (``torque_limit_nm``, 17.2 Nm) while the I²t budget lasts, the continuous
+  rating (4.2 Nm) once it is spent.  The budget is
+  :math:`E_{max} = (\tau_{peak}^2 - \tau_{cont}^2)\,t_{peak}` and
+  :math:`\dot E = \tau^2 - \tau_{cont}^2` (floored at zero);
+* raises ``TORQUE`` when a command exceeds ``torque_fault_nm`` (a host error,
+  not a demand to saturate);
+* raises ``SPEED`` when a measured joint speed exceeds ``speed_limit_deg_per_s``
+  (480 deg/s);
+* raises ``JOINT_LIMIT`` outside the joint ranges, whose knee maximum is the
+  hyperextension stop.
+
+The limit it returns is also applied to the motor's actual torque (chatter
+included), so no torque above it reaches the plant.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.rig.config import SafetyLimits
+
+Array = NDArray[Any]
+
+
+class Fault(enum.IntEnum):
+    """Fault codes (``DeviceStatus.Fault``); bit ``code - 1`` of ``FaultFlags``."""
+
+    WATCHDOG = 1
+    TORQUE = 2
+    SPEED = 3
+    JOINT_LIMIT = 4
+    E2E = 5
+    ESTOP = 6
+    HOST_LOST = 7
+    BALANCE_LOST = 8
+
+    @property
+    def bit(self) -> int:
+        return 1 << (self.value - 1)
+
+
+def fault_names(flags: int) -> list[str]:
+    return [f.name.lower() for f in Fault if flags & f.bit]
+
+
+class Guard:
+    """Torque, speed and joint-limit guard for two legs x (knee, hip) actuators."""
+
+    def __init__(self, limits: SafetyLimits, period_s: float) -> None:
+        self.limits = limits
+        self.dt = period_s
+        self.budget = (limits.torque_limit_nm**2 - limits.continuous_torque_nm**2) * limits.peak_duration_s
+        self.heat = np.zeros((2, 2))
+        self.clamped = 0
+
+    def current_limit(self) -> Array:
+        """Per-actuator torque limit now, (2, 2) Nm."""
+        lim = self.limits
+        if not lim.thermal:
+            return np.full((2, 2), lim.torque_limit_nm)
+        return np.where(self.heat < self.budget, lim.torque_limit_nm, lim.continuous_torque_nm)
+
+    def torque(self, command: Array) -> tuple[Array, Fault | None]:
+        """Clamped torque for one period, and a TORQUE fault if the command was implausible."""
+        fault = Fault.TORQUE if np.any(np.abs(command) > self.limits.torque_fault_nm) else None
+        lim = self.current_limit()
+        out = np.clip(command, -lim, lim)
+        if np.any(out != command):
+            self.clamped += 1
+        return out, fault
+
+    def account(self, applied: Array) -> None:
+        """Advance the I²t state with the torque that was applied over the period."""
+        if self.limits.thermal:
+            c2 = self.limits.continuous_torque_nm**2
+            self.heat = np.maximum(self.heat + (np.square(applied) - c2) * self.dt, 0.0)
+
+    def check_state(self, q: Array, qd: Array, *, joint_limits: bool = True) -> Fault | None:
+        """SPEED or JOINT_LIMIT for measured (2, 3) angles (ankle from upright) and velocities."""
+        lim = self.limits
+        if np.any(np.abs(qd[:, 1:]) > math.radians(lim.speed_limit_deg_per_s)):
+            return Fault.SPEED
+        if joint_limits:
+            deg = np.degrees(q)
+            deg[:, 0] -= 90.0
+            for j, (lo, hi) in enumerate((lim.ankle_deg, lim.knee_deg, lim.hip_deg)):
+                if np.any(deg[:, j] < lo) or np.any(deg[:, j] > hi):
+                    return Fault.JOINT_LIMIT
+        return None

@@ -1,0 +1,69 @@
+"""The ``rig-serve`` process: a :class:`Device` on an emulated SLCAN adapter (or socketcan)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from orthosis_cli.errors import ConfigError
+
+
+def _emit(obj: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(obj, default=float) + "\n")
+    sys.stdout.flush()
+
+
+def serve(
+    experiment: str,
+    model_path: Path | None,
+    config: Path | None,
+    truth_path: Path | None,
+    sets: Sequence[str],
+    seed: int | None,
+    transport: str,
+    channel: str | None,
+) -> None:
+    from orthosis_cli.api import load_model
+    from orthosis_cli.model import Model
+    from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
+    from orthosis_cli.rig.experiments import EXPERIMENTS
+    from orthosis_cli.rig.run import make_device
+    from orthosis_cli.rig.transports import open_bus
+
+    check_choice("--experiment", experiment, EXPERIMENTS)
+    check_choice("--transport", transport, ("slcan", "socketcan"))
+    cfg, truth = load_rig_configs(config, truth_path, sets, seed)
+    if model_path is not None:
+        model = load_model(model_path)
+    elif truth.model is not None:
+        model = Model(truth.model)
+    else:
+        raise ConfigError("rig-serve: --model is required when the truth file has no model section")
+    if transport == "slcan":
+        from orthosis_cli.rig.slcan_device import PtyAdapterBus
+
+        bus: Any = PtyAdapterBus()
+        _emit({"pty": bus.pty_path, "experiment": experiment, "timing": cfg.timing})
+    else:
+        bus = open_bus("socketcan", channel)
+        _emit({"socketcan": channel or "vcan0", "experiment": experiment, "timing": cfg.timing})
+    stop = threading.Event()
+
+    def _stop(signum: int, frame: Any) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    device = make_device(bus, cfg, truth, model, experiment, on_event=_emit)
+    try:
+        device.serve_forever(stop)
+    finally:
+        _emit(
+            {"stats": device.stats.as_dict(), "e2e": device.proto.stats.as_dict(), "state": device.state.name.lower()}
+        )
+        bus.shutdown()
