@@ -15,7 +15,7 @@ States (``DeviceStatus.State``)::
   zero at most ``watchdog_periods`` periods after the last valid command, and
   the device is in safe-off ``fault_reaction_periods`` later.
 * Frames that fail their E2E check are rejected and counted;
-  ``e2e_max_consecutive_errors`` in a row raise E2E.
+  ``e2e_max_consecutive_errors`` in a row of one message raise E2E.
 * Host lost: no valid host frame for ``host_timeout_s`` of wall time.
 
 Timing: in ``lockstep`` every ``HostHeartbeat`` advances the device by one
@@ -120,7 +120,7 @@ class Device:
         self._fresh = [False, False]
         self._missed_run = 0
         self.bench_moment = 0.0
-        self._e2e_run = 0
+        self._e2e_run: dict[str, int] = {}
         self._host_seen = False
         self._last_host_rx = time.monotonic()
         self.zmp_exits = 0
@@ -162,13 +162,14 @@ class Device:
         try:
             fr = self.proto.decode(msg)
         except E2EError as exc:
-            self._e2e_run += 1
-            if self._e2e_run >= self.cfg.e2e_max_consecutive_errors:
-                self.raise_fault(Fault.E2E, str(exc))
+            run = self._e2e_run.get(exc.frame_name, 0) + 1
+            self._e2e_run[exc.frame_name] = run
+            if run >= self.cfg.e2e_max_consecutive_errors:
+                self.raise_fault(Fault.E2E, f"{run} consecutive bad frames: {exc}")
             return
         if fr is None or fr.name not in _HOST_FRAMES:
             return
-        self._e2e_run = 0
+        self._e2e_run[fr.name] = 0
         self._host_seen = True
         self._last_host_rx = time.monotonic()
         s = fr.signals
@@ -199,7 +200,7 @@ class Device:
         elif cmd == Command.RESET and self.state in (State.FAULT, State.SAFE_OFF):
             self.faults = 0
             self.first_fault = 0
-            self._e2e_run = 0
+            self._e2e_run.clear()
             self._set_state(State.READY, "reset command")
         elif cmd == Command.ESTOP:
             self.raise_fault(Fault.ESTOP, "e-stop command", immediate=True)

@@ -10,8 +10,8 @@ Every frame carries, in the spirit of AUTOSAR E2E profiles 1/2:
 The data ID of each message is the DBC attribute ``E2EDataID``, so a
 third-party tool that reads the DBC can check the frames too.  A receiver keeps
 the last counter per message: a counter that repeats is rejected, a jump of
-``d > 1`` means ``d - 1`` frames were lost (counted, not rejected, as long as
-``d <= max_delta``).
+``d > 1`` means ``d - 1`` frames were lost (counted; the frame itself is accepted as long as
+``d <= max_delta``, rejected beyond).
 """
 
 from __future__ import annotations
@@ -193,6 +193,8 @@ class Protocol:
             delta = (counter - last) & 0x0F
             if delta == 0 or delta > self.max_delta:
                 E2EStats._bump(self.stats.counter_errors, name)
+                if delta:
+                    E2EStats._bump(self.stats.lost, name, delta - 1)
                 self._rx_counter[name] = counter  # resynchronise on the next frame
                 raise E2EError(name, "repeated counter" if delta == 0 else f"counter jumped by {delta}")
             lost = delta - 1
