@@ -66,7 +66,7 @@ class ChatterTruth:
 
     enabled: bool = True
     frequency_hz: float = 43.0
-    amplitude_nm: float = 0.8
+    amplitude_nm: float = 2.0
     low_speed_rad_per_s: float = 0.3
     min_command_nm: float = 1.0
 
@@ -190,8 +190,8 @@ class HostConfig:
     complementary_alpha: float = 0.98
     calibration_s: float = 0.2
     chatter_guard: bool = True
-    guard_accel_threshold_rad_per_s2: float = 80.0
-    guard_scale: float = 0.0
+    guard_accel_threshold_rad_per_s2: float = 400.0
+    guard_scale: float = 0.3
     guard_duration_s: float = 0.05
     response_timeout_s: float = 2.0
 
