@@ -20,7 +20,10 @@ States (``DeviceStatus.State``)::
 
 Timing: in ``lockstep`` every ``HostHeartbeat`` advances the device by one
 control period (deterministic, as fast as the host goes); in ``realtime`` the
-device runs on its own clock and counts the periods it finishes late.
+device runs on its own clock.  A period whose deadline passes while the device
+is still busy is a deadline miss: as an RTOS would, the device skips that
+activation (it is counted, and the simulated time then lags the wall clock)
+instead of running the backlog back to back.
 
 Each period the plant is integrated with ``substeps`` RK4 steps, the torque held
 per substep (after the motor model: chatter, torque-speed curve, the guard's
@@ -68,7 +71,8 @@ class DeviceStats:
             "ticks": self.ticks,
             "missed_command_periods": self.missed_command_periods,
             "deadline_misses": self.deadline_misses,
-            "deadline_miss_rate": self.deadline_misses / self.ticks if self.ticks else 0.0,
+            # the share of activations (periods of wall time) that were missed
+            "deadline_miss_rate": self.deadline_misses / (self.ticks + self.deadline_misses) if self.ticks else 0.0,
             "max_lateness_s": self.max_lateness_s,
             "tick_time_median_s": float(np.median(tt)),
             "tick_time_max_s": float(tt.max()),
@@ -399,9 +403,14 @@ class Device:
             late = time.perf_counter() - deadline
             self.stats.max_lateness_s = max(self.stats.max_lateness_s, late)
             self.tick()
-            if time.perf_counter() > deadline + period:
-                self.stats.deadline_misses += 1
             deadline += period
+            now = time.perf_counter()
+            if now > deadline:
+                # overran into the next period(s): like an RTOS task, the missed activations are
+                # skipped (counted), not run back to back; the plant's time then lags the wall clock
+                missed = int((now - deadline) // period) + 1
+                self.stats.deadline_misses += missed
+                deadline += missed * period
 
 
 _HOST_FRAMES = frozenset({"HostHeartbeat", "TorqueCmdLeft", "TorqueCmdRight", "BenchLoad", "DeviceControl"})

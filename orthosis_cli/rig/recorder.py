@@ -21,6 +21,7 @@ Layout (``kind = orthosis/rig-run``):
 from __future__ import annotations
 
 import json
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -45,21 +46,29 @@ class RunRecorder:
         self._rows: dict[str, dict[str, list[Any]]] = {"host": {}, "truth": {}}
         self._events: list[str] = []
         self._n = 0
+        self._lock = threading.Lock()
         self.fh.flush()
 
     def row(self, group: str, values: dict[str, Any]) -> None:
-        buf = self._rows[group]
-        for k, v in values.items():
-            buf.setdefault(k, []).append(np.asarray(v))
+        # a real-time device thread adds truth rows while the host thread flushes
+        with self._lock:
+            buf = self._rows[group]
+            for k, v in values.items():
+                buf.setdefault(k, []).append(np.asarray(v))
         if group == "host":
             self._n += 1
             if self._n % self.chunk == 0:
                 self.flush()
 
     def event(self, ev: dict[str, Any]) -> None:
-        self._events.append(json.dumps(ev, default=float))
+        with self._lock:
+            self._events.append(json.dumps(ev, default=float))
 
     def flush(self) -> None:
+        with self._lock:
+            self._flush()
+
+    def _flush(self) -> None:
         import h5py
 
         for group, buf in self._rows.items():

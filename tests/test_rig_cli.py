@@ -1,0 +1,56 @@
+"""`orthosis run-rig` and the shipped rig configs."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import h5py
+from typer.testing import CliRunner
+
+from orthosis_cli.cli.app import app
+from orthosis_cli.config import load
+from orthosis_cli.rig.config import RigConfig, Truth
+
+runner = CliRunner()
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_shipped_rig_configs_load_and_equal_the_defaults(paper_dir: Path) -> None:
+    assert load(RigConfig, ROOT / "configs" / "rig" / "rig.yaml") == RigConfig()
+    truth = load(Truth, ROOT / "configs" / "rig" / "truth.yaml", ignore=("kind", "schema_version"))
+    from orthosis_cli.api import read_model_params
+
+    assert truth.model == replace(read_model_params(paper_dir / "model.yaml"), description="")
+    assert truth == Truth(model=truth.model)
+
+
+def test_run_rig_writes_the_run_its_trace_and_a_plot(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run.h5"
+    args = ["run-rig", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "lqr.yaml")]
+    args += ["-e", "crouch-to-stand", "--out", str(out), "--plot", str(tmp_path / "fig.png")]
+    args += ["--set", "experiments.crouch_to_stand.duration_s=0.5", "--set", "truth.ideal=true"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "run.log").exists() and (tmp_path / "fig.png").stat().st_size > 1000
+    with h5py.File(out) as fh:
+        assert fh.attrs["kind"] == "orthosis/rig-run" and fh.attrs["complete"]
+        assert fh["host/u_cmd"].shape[1:] == (2, 2)
+        assert fh["truth/q"].shape[0] >= fh["host/q"].shape[0]
+        assert fh.attrs["inputs"].count("sha256") == 2
+    again = runner.invoke(app, args)
+    assert again.exit_code == 4 and "output exists" in again.output
+
+
+def test_bad_rig_input_gives_one_line_and_no_output(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run.h5"
+    base = ["run-rig", "--model", str(paper_dir / "model.yaml"), "--out", str(out)]
+    res = runner.invoke(app, [*base, "-e", "stand-up"])
+    assert res.exit_code == 2 and "--experiment 'stand-up': expected one of" in res.output
+    res = runner.invoke(app, [*base, "-e", "crouch-to-stand"])
+    assert res.exit_code == 2 and "--controller is required" in res.output
+    res = runner.invoke(app, [*base, "-e", "ankle-load", "--set", "control_rate_hz=-5"])
+    assert res.exit_code == 2 and "control_rate_hz: must be a positive number" in res.output
+    res = runner.invoke(app, [*base, "-e", "ankle-load", "--set", "truth.sensors.angle_bits=2"])
+    assert res.exit_code == 2 and "sensors.angle_bits" in res.output
+    assert not out.exists() and not (tmp_path / "run.log").exists()
