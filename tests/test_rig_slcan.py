@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import h5py
+import numpy as np
 import pytest
 from rig_support import IDEAL, ideal_config
 
@@ -73,8 +74,8 @@ class Server:
 
 
 @pytest.fixture
-def server(paper_dir: Path) -> Iterator[Server]:
-    s = Server(paper_dir, *IDEAL_SETS)
+def server(paper_dir: Path, tmp_path: Path) -> Iterator[Server]:
+    s = Server(paper_dir, *IDEAL_SETS, "--truth-out", str(tmp_path / "device_truth.h5"))
     yield s
     if s.proc.poll() is None:
         s.proc.kill()
@@ -100,6 +101,15 @@ def test_slcan_over_a_pty_completes_a_crouch_to_stand(
         m = fh["metrics/host_left"].attrs
         assert 10.0 < m["peak_torque_nm"] < 20.0  # the MBC's rise (about 15.5 Nm in the paper's simulation)
     assert (tmp_path / "run.log").stat().st_size > 0
+    # the device's own truth file, aligned by tick: the host saw the knee and hip to the wire's resolution
+    with h5py.File(out) as fh, h5py.File(tmp_path / "device_truth.h5") as dt:
+        assert dt.attrs["complete"] and dt.attrs["role"] == "device-truth"
+        htick, hq = fh["host/tick"][()], fh["host/q"][()]
+        ttick, tq = dt["truth/tick"][()], dt["truth/q"][()]
+    idx = np.searchsorted(ttick, htick)
+    assert np.all(ttick[idx] == htick)
+    assert np.abs(hq[:, :, 1:] - tq[idx][:, :, 1:]).max() < 2.5e-4  # 14-bit wire quantum 3.8e-4 rad
+    assert np.abs(hq[:, :, 0] - tq[idx][:, :, 0]).max() < 2e-3  # ankle from the complementary filter
 
 
 def _host_cmd(paper_dir: Path, pty: str, out: Path, duration: float) -> list[str]:

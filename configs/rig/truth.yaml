@@ -39,9 +39,10 @@ extra_friction:                  # the paper's conclusion: Coulomb friction unde
   knee_coulomb_nm: 0.5
   hip_coulomb_nm: 0.5
 
-motor:                           # 48 V torque-speed curve
-  speed_limit: true
-  no_load_speed_deg_per_s: 480.0
+motor:                           # 48 V torque-speed line: available torque in the direction of
+  speed_limit: true              # motion = stall x (1 - speed / no-load speed)
+  no_load_speed_deg_per_s: 480.0 # Sect. 2: 480 deg/s
+  stall_torque_nm: 34.4          # assumption: twice the peak rating (the fade bites above 240 deg/s)
 
 fixture:
   shank_mass_moment_kg_m: 0.00415   # Table 4 (foot-shank fixture)

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from orthosis_cli.cli.options import ConfigOpt, DebugOpt, SetOpt, cli_errors, overrides
+from orthosis_cli.cli.options import ConfigOpt, DebugOpt, OverwriteOpt, SetOpt, cli_errors, overrides
 
 
 def main(
@@ -23,10 +23,14 @@ def main(
         str, typer.Option("--transport", help="slcan (emulated adapter on a pty) | socketcan.")
     ] = "slcan",
     channel: Annotated[Optional[str], typer.Option("--channel", help="socketcan interface (e.g. vcan0).")] = None,
+    truth_out: Annotated[
+        Optional[Path], typer.Option("--truth-out", help="Stream the device's ground truth to this HDF5 file.")
+    ] = None,
+    overwrite: OverwriteOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Serve the device until SIGTERM/SIGINT.  Line 1 of stdout is JSON with the pty path; then JSON events."""
     with cli_errors(debug):
         from orthosis_cli.rig.serve import serve
 
-        serve(experiment, model, config, truth, overrides(set_), seed, transport, channel)
+        serve(experiment, model, config, truth, overrides(set_), seed, transport, channel, truth_out, overwrite)

@@ -92,13 +92,20 @@ class ExtraFriction:
 
 @dataclass(frozen=True)
 class MotorTruth:
-    """Torque-speed curve of the 48 V motors: torque fades linearly to zero at the no-load speed."""
+    """Torque-speed line of the 48 V motors (joint side).
+
+    The torque available in the direction of motion is
+    ``stall_torque_nm * (1 - |w| / no_load_speed)``: a current-controlled motor
+    delivers what is asked until the supply voltage runs out, near the top speed.
+    """
 
     speed_limit: bool = True
     no_load_speed_deg_per_s: float = 480.0
+    stall_torque_nm: float = 34.4
 
     def __post_init__(self) -> None:
         positive(self.no_load_speed_deg_per_s, "no_load_speed_deg_per_s")
+        positive(self.stall_torque_nm, "stall_torque_nm")
 
 
 @dataclass(frozen=True)

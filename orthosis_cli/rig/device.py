@@ -227,8 +227,8 @@ class Device:
             out = out + gate * c.amplitude_nm * np.sin(2 * math.pi * c.frequency_hz * t + self._chatter_phase)
         if tr.motor.speed_limit:
             w0 = math.radians(tr.motor.no_load_speed_deg_per_s)
-            fade = np.clip(1.0 - np.abs(w) / w0, 0.0, 1.0)
-            out = np.where(out * w > 0, out * fade, out)
+            avail = tr.motor.stall_torque_nm * np.clip(1.0 - np.abs(w) / w0, 0.0, 1.0)
+            out = np.where(out * w > 0, np.sign(out) * np.minimum(np.abs(out), avail), out)
         out = np.where(np.abs(u) > 0, out, 0.0)  # no command, no current
         return np.clip(out, -limit, limit)
 

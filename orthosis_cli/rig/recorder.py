@@ -11,8 +11,9 @@ ended normally and the metrics are written; a reader must check it.
 Layout (``kind = orthosis/rig-run``):
 
 * ``/host/*`` — what the host saw and commanded, one row per period;
-* ``/truth/*`` — the device's ground truth (only when the device runs in this
-  process, i.e. the ``virtual`` transport);
+* ``/truth/*`` — the device's ground truth (when the device runs in this
+  process, i.e. the ``virtual`` transport; ``rig-serve --truth-out`` writes the
+  same group, with its events, from the device's own process);
 * ``/events`` — JSON lines: state changes, faults, commands, E2E rejections;
 * ``/metrics/<name>`` — attributes as ``simulate``'s metrics;
 * root attributes ``timing`` and ``stats`` (JSON).
@@ -34,7 +35,9 @@ from orthosis_cli.artefacts import Provenance, check_output
 class RunRecorder:
     """Append-only, chunk-flushed HDF5 writer."""
 
-    def __init__(self, path: str | Path, prov: Provenance, chunk: int, overwrite: bool = False) -> None:
+    def __init__(
+        self, path: str | Path, prov: Provenance, chunk: int, overwrite: bool = False, *, pace: str = "host"
+    ) -> None:
         import h5py
 
         self.path = check_output(path, overwrite)
@@ -46,6 +49,7 @@ class RunRecorder:
         self._rows: dict[str, dict[str, list[Any]]] = {"host": {}, "truth": {}}
         self._events: list[str] = []
         self._n = 0
+        self._pace = pace  # the group whose rows trigger a flush every ``chunk`` rows
         self._lock = threading.Lock()
         self.fh.flush()
 
@@ -55,7 +59,7 @@ class RunRecorder:
             buf = self._rows[group]
             for k, v in values.items():
                 buf.setdefault(k, []).append(np.asarray(v))
-        if group == "host":
+        if group == self._pace:
             self._n += 1
             if self._n % self.chunk == 0:
                 self.flush()

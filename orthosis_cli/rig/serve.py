@@ -27,6 +27,8 @@ def serve(
     seed: int | None,
     transport: str,
     channel: str | None,
+    truth_out: Path | None = None,
+    overwrite: bool = False,
 ) -> None:
     from orthosis_cli.api import load_model
     from orthosis_cli.model import Model
@@ -59,11 +61,43 @@ def serve(
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    device = make_device(bus, cfg, truth, model, experiment, on_event=_emit)
+    rec = None
+    if truth_out is not None:
+        from orthosis_cli import artefacts
+        from orthosis_cli.config import dump_yaml
+        from orthosis_cli.rig.recorder import RunRecorder
+        from orthosis_cli.rig.run import RUN_KIND
+
+        prov = artefacts.Provenance.for_inputs(
+            RUN_KIND,
+            [model_path, config, truth_path],
+            "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth),
+            experiment=experiment,
+            transport=transport,
+            role="device-truth",
+        )
+        rec = RunRecorder(truth_out, prov, cfg.chunk_periods, overwrite, pace="truth")
+
+    def on_event(ev: dict[str, Any]) -> None:
+        _emit(ev)
+        if rec is not None:
+            rec.event(ev)
+
+    def on_tick(row: dict[str, Any]) -> None:
+        if rec is not None:
+            rec.row("truth", row)
+
+    device = make_device(bus, cfg, truth, model, experiment, on_event=on_event, on_tick=on_tick)
     try:
         device.serve_forever(stop)
     finally:
-        _emit(
-            {"stats": device.stats.as_dict(), "e2e": device.proto.stats.as_dict(), "state": device.state.name.lower()}
-        )
+        stats = {
+            "stats": device.stats.as_dict(),
+            "e2e": device.proto.stats.as_dict(),
+            "state": device.state.name.lower(),
+        }
+        if rec is not None:
+            rec.attrs(timing=stats["stats"], stats=stats, period_s=cfg.period_s)
+            rec.close(complete=True)
+        _emit(stats)
         bus.shutdown()
