@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from rig_support import IDEAL, ideal_config
 
+from orthosis_cli.api import load_model
 from orthosis_cli.control.controllers import load_controller
 from orthosis_cli.model import Model
 from orthosis_cli.rig.run import RigRunSpec, run_rig
@@ -151,8 +152,16 @@ def test_a_host_killed_mid_run_leaves_the_device_in_safe_off(server: Server, pap
     assert lost["name"] == "host-lost"
     off = server.wait_for(lambda e: e.get("kind") == "state", 5.0)
     assert off["name"] == "safe-off"
-    stats = server.stop()
-    assert stats["state"] == "safe_off"
+    # a new host finds the fault latched, resets it and gets the device ready again
+    model = load_model(paper_dir / "model.yaml")
+    spec = RigRunSpec("crouch-to-stand", transport="slcan", channel=server.pty)
+    ctrl = load_controller(paper_dir / "mbc.yaml", model)
+    run_rig(model, ctrl, spec, ideal_config(0.2), IDEAL, tmp_path / "again.h5")
+    with h5py.File(tmp_path / "again.h5") as fh:
+        names = [json.loads(e)["name"] for e in fh["events"][()]]
+    assert names[:3] == ["safe-off", "reset", "ready"]
+    assert "enable" in names
+    server.stop()
     # the killed host's output kept what it had flushed, marked incomplete
     with h5py.File(out) as fh:
         assert not fh.attrs["complete"]

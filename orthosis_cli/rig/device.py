@@ -16,7 +16,9 @@ States (``DeviceStatus.State``)::
   the device is in safe-off ``fault_reaction_periods`` later.
 * Frames that fail their E2E check are rejected and counted;
   ``e2e_max_consecutive_errors`` in a row of one message raise E2E.
-* Host lost: no valid host frame for ``host_timeout_s`` of wall time.
+* Host lost: no valid host frame for ``host_timeout_s`` of wall time; the E2E
+  receiver then forgets its counters, so that a new host is accepted from its
+  first frame.
 
 Timing: in ``lockstep`` every ``HostHeartbeat`` advances the device by one
 control period (deterministic, as fast as the host goes); in ``realtime`` the
@@ -376,6 +378,7 @@ class Device:
             and time.monotonic() - self._last_host_rx > self.cfg.host_timeout_s
         ):
             self.raise_fault(Fault.HOST_LOST, f"no host frame for {self.cfg.host_timeout_s:g} s", immediate=True)
+            self.proto.reset_receiver()  # a new host starts its own counter sequences
             self.publish_status()
 
     def serve_forever(self, stop: threading.Event) -> None:

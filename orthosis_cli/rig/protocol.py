@@ -153,6 +153,10 @@ class Protocol:
         self._rx_counter: dict[str, int] = {}
         self.stats = E2EStats()
 
+    def reset_receiver(self) -> None:
+        """Forget the last counters seen (after a timeout: the next sender starts a new sequence)."""
+        self._rx_counter.clear()
+
     def frame_id(self, name: str) -> int:
         return int(self._by_name[name].frame_id)
 
