@@ -54,3 +54,17 @@ def test_bad_rig_input_gives_one_line_and_no_output(paper_dir: Path, tmp_path: P
     res = runner.invoke(app, [*base, "-e", "ankle-load", "--set", "truth.sensors.angle_bits=2"])
     assert res.exit_code == 2 and "sensors.angle_bits" in res.output
     assert not out.exists() and not (tmp_path / "run.log").exists()
+
+
+def test_run_rig_ankle_load_writes_a_dataset_and_its_figure(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "ankle.h5"
+    args = ["run-rig", "--model", str(paper_dir / "model.yaml"), "-e", "ankle-load", "--out", str(out)]
+    args += ["--plot", str(tmp_path / "fig4.png"), "--set", "experiments.ankle_load.steps=2"]
+    args += ["--set", "experiments.ankle_load.ramp_s=0.1", "--set", "experiments.ankle_load.hold_s=0.2"]
+    args += ["--set", "experiments.ankle_load.average_s=0.1", "--seed", "7", "--json"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "fig4.png").stat().st_size > 1000
+    with h5py.File(out) as fh:
+        assert fh.attrs["kind"] == "orthosis/dataset" and fh.attrs["seed"] == 7
+        assert fh["moment_nm"].shape == (5,)  # the unloaded point + 2 levels in each direction

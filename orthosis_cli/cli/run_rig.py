@@ -53,7 +53,10 @@ def main(
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
-    """Run an experiment on the rig; write the run (or dataset) HDF5 and a CAN trace with the same stem."""
+    """Run an experiment on the rig; write the run (or dataset) HDF5 and a CAN trace with the same stem.
+
+    --plot draws Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (the identification datasets).
+    """
     with cli_errors(debug):
         from orthosis_cli.api import load_model
         from orthosis_cli.control.controllers import load_controller
@@ -80,12 +83,10 @@ def main(
             progress=progress,
         )
         if plot is not None:
-            if experiment != "crouch-to-stand":
-                progress("--plot draws crouch-to-stand runs only; skipped")
-            else:
-                from orthosis_cli.rig.plot import plot_run
+            from orthosis_cli.rig.plot import plot_dataset, plot_run
 
-                summary["plot"] = str(plot_run(out, m, plot))
+            drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
+            summary["plot"] = str(drawn)
         if json_:
             emit_json(summary)
         else:

@@ -69,3 +69,58 @@ def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return out
+
+
+def plot_dataset(path: str | Path, out: str | Path) -> Path:
+    """Fig. 4 / 5 / 7-style view of an identification dataset written by the rig."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ModuleNotFoundError:
+        raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
+    with open_h5(path, "orthosis/dataset") as fh:
+        exp = str(fh.attrs["experiment"])
+        if exp == "ankle-load":
+            fig, ax = plt.subplots(figsize=(5.5, 4))
+            d = np.asarray(fh["direction"])
+            for sign, label in ((1, "dorsiflexion sweep"), (-1, "plantarflexion sweep")):
+                sel = d == sign
+                ax.plot(np.asarray(fh["angle_rad"])[sel], np.asarray(fh["moment_nm"])[sel], "o", label=label)
+            ax.set_xlabel("IMU angle theta (rad)")
+            ax.set_ylabel("applied ankle moment (Nm)")
+            ax.legend(fontsize=8)
+        elif exp == "shank-release":
+            fig, ax = plt.subplots(figsize=(6.5, 4))
+            for k in sorted(fh["trials"]):
+                g = fh["trials"][k]
+                ax.plot(
+                    np.asarray(g["t_s"]),
+                    np.asarray(g["angle_rad"]),
+                    label=f"trial {k} ({int(g.attrs['direction']):+d})",
+                )
+                ax.axvline(float(g.attrs["release_time_s"]), color="0.6", lw=0.8, ls=":")
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel("IMU angle theta (rad)")
+            ax.legend(fontsize=8)
+        else:
+            fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+            t = np.asarray(fh["t_s"])
+            q = np.asarray(fh["q_rad"])
+            u = np.asarray(fh["u_nm"])
+            axs[0].plot(t, u[:, 0], label="knee")
+            axs[0].plot(t, u[:, 1], label="hip")
+            axs[0].set_ylabel("applied torque (Nm)")
+            axs[0].legend(fontsize=8)
+            axs[1].plot(t, np.degrees(q[:, 0]), label="thigh from horizontal")
+            axs[1].plot(t, np.degrees(q[:, 1]), label="hip")
+            axs[1].set_ylabel("angle (deg)")
+            axs[1].set_xlabel("time (s)")
+            axs[1].legend(fontsize=8)
+    fig.suptitle(f"rig dataset: {exp}", fontsize=10)
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
