@@ -8,6 +8,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from scipy.signal import savgol_filter
 from rig_support import IDEAL, ideal_config
 
 from orthosis_cli.model import Model
@@ -59,7 +60,7 @@ def test_shank_release_trials_ring_at_the_foot_shank_frequency(model: Model, tmp
             assert abs(f - f0) < 0.15 * f0
 
 
-def test_thigh_torso_excitation_records_eq10_angles_and_the_paper_torques(model: Model, tmp_path: Path) -> None:
+def test_thigh_torso_excitation_data_obey_eq10_with_table5_parameters(model: Model, tmp_path: Path) -> None:
     tt = ThighTorsoConfig(period_s=3.0, periods=1)
     out = tmp_path / "tt.h5"
     run_rig(model, None, RigRunSpec("thigh-torso-excitation"), _cfg(thigh_torso_excitation=tt), IDEAL, out)
@@ -70,6 +71,22 @@ def test_thigh_torso_excitation_records_eq10_angles_and_the_paper_torques(model:
     assert np.allclose(u, excitation(t, tt))
     assert abs(q[0, 0] + math.pi / 2) < 1e-3  # hanging thigh: -90 deg from the horizontal
     assert np.ptp(q[:, 0]) > math.radians(2) and np.ptp(q[:, 1]) > math.radians(2)
+    # the data obey Eq. 10 with Table 5's parameters: least squares on smoothed derivatives recovers them
+    dt = t[1] - t[0]
+    qs, qd, qdd = (savgol_filter(q, 51, 5, deriv=k, delta=dt, axis=0) for k in range(3))
+    n = t.size
+    Q = np.column_stack([np.full(n, -math.pi / 2), qs[:, 0] + math.pi / 2, qs[:, 1]])
+    QD = np.column_stack([np.zeros(n), qd])
+    QDD = np.column_stack([np.zeros(n), qdd])
+    Y = model.regressor(Q, QD, QDD)[:, 1:, 2:]  # knee and hip rows, Phi_3..Phi_6
+    Z = np.zeros((n, 2, 6))
+    Z[:, 0, 0], Z[:, 1, 1] = qd[:, 0], qd[:, 1]
+    Z[:, 0, 2], Z[:, 1, 3] = np.tanh(10 * qd[:, 0]), np.tanh(10 * qd[:, 1])  # 2 S_0.05 - 1
+    Z[:, 0, 4] = Z[:, 1, 5] = 1.0
+    keep = slice(100, n - 100)
+    A = np.concatenate([Y, Z], axis=2)[keep].reshape(-1, 10)
+    phi, *_ = np.linalg.lstsq(A, u[keep].reshape(-1), rcond=None)
+    assert np.allclose(phi[:4], model.phi[2:], rtol=0.03)
 
 
 def test_paper_excitation_has_11_and_10_cycles_out_of_phase_at_the_start() -> None:
