@@ -8,8 +8,8 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-from scipy.signal import savgol_filter
 from rig_support import IDEAL, ideal_config
+from scipy.signal import savgol_filter
 
 from orthosis_cli.model import Model
 from orthosis_cli.model.ankle import moment
