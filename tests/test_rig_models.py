@@ -13,7 +13,7 @@ from rig_support import ideal_config
 from orthosis_cli.control.controllers import load_controller
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.rig.config import LegsTruth, SafetyLimits, SensorTruth, Truth
+from orthosis_cli.rig.config import LegsTruth, RigConfig, SafetyLimits, SensorTruth, Truth
 from orthosis_cli.rig.fixtures import Legs, constrained_accel, leg_params
 from orthosis_cli.rig.run import RigRunSpec, run_rig
 from orthosis_cli.rig.safety import Fault, Guard
@@ -120,3 +120,31 @@ def test_free_feet_end_the_run_as_balance_lost_when_the_zmp_leaves(
     # with the pendulum's own mass the MBC's ZMP leaves at the heel (about -90 mm)
     assert summary["device_faults"] & Fault.BALANCE_LOST.bit
     assert summary["metrics"]["truth_left"]["zmp_min_m"] < model.params.assumptions.support_heel_m
+
+
+def test_chatter_guard_scales_a_joint_briefly_after_an_acceleration_spike() -> None:
+    import can
+
+    from orthosis_cli.rig.host import Estimate, Host
+
+    cfg = RigConfig()
+    bus = can.Bus(interface="virtual", channel="guard-test")
+    host = Host(bus, cfg)
+    h = cfg.host
+    u = np.full((2, 2), 10.0)
+    q = np.zeros((2, 3))
+    outs = []
+    for k in range(60):
+        host.tick = k
+        host.t = k * cfg.period_s
+        v = np.zeros((2, 3))
+        if k >= 10:
+            v[0, 2] = 2.0 * h.guard_accel_threshold_rad_per_s2 * cfg.period_s  # a velocity step at the left hip
+        out, active = host.chatter_guard(u, Estimate(q=q, qd=v))
+        outs.append((out.copy(), active.copy()))
+    bus.shutdown()
+    on = [k for k, (_, a) in enumerate(outs) if a[0, 1]]
+    assert on[0] == 10 and len(on) == round(h.guard_duration_s / cfg.period_s)
+    assert outs[12][0][0, 1] == pytest.approx(10.0 * h.guard_scale)
+    assert outs[12][0][0, 0] == 10.0 and outs[12][0][1, 1] == 10.0  # only that joint
+    assert not outs[-1][1].any()
