@@ -44,6 +44,7 @@ class Server:
         cmd += ["--model", str(paper_dir / "model.yaml"), *extra]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines: queue.Queue[dict[str, Any]] = queue.Queue()
+        self.seen: list[dict[str, Any]] = []
         threading.Thread(target=self._read, daemon=True).start()
         first = self.next(timeout=30.0)
         self.pty = str(first["pty"])
@@ -55,7 +56,9 @@ class Server:
 
     def next(self, timeout: float) -> dict[str, Any]:
         try:
-            return self.lines.get(timeout=timeout)
+            ev = self.lines.get(timeout=timeout)
+            self.seen.append(ev)
+            return ev
         except queue.Empty:
             err = self.proc.stderr.read() if self.proc.poll() is not None and self.proc.stderr else ""
             raise AssertionError(f"rig-serve said nothing for {timeout} s {err}") from None
@@ -91,7 +94,10 @@ def test_slcan_over_a_pty_completes_a_crouch_to_stand(
     spec = RigRunSpec("crouch-to-stand", transport="slcan", channel=server.pty)
     summary = run_rig(model, ctrl, spec, ideal_config(1.5), IDEAL, out)
     stats = server.stop()
-    assert stats["state"] == "ready"  # enabled, run, disabled: no fault
+    # enabled, run, disabled without a fault (the host's departure may count as host-lost afterwards)
+    states = [e["name"] for e in server.seen if e.get("kind") == "state"]
+    assert states[:3] == ["ready", "enabled", "ready"]
+    assert {e["name"] for e in server.seen if e.get("kind") == "fault"} <= {"host-lost"}
     assert stats["e2e"]["crc_errors"] == {}
     assert summary["host"]["incomplete_periods"] == 0
     assert stats["stats"]["missed_command_periods"] == 0
