@@ -43,7 +43,9 @@ def test_commands_stop_gives_safe_off_within_the_watchdog_time_and_zero_torque(
         ttick, tu = fh["truth/tick"][()], fh["truth/u_applied"][()]
     last_cmd = int(htick[np.nonzero(np.abs(hu).sum(axis=(1, 2)) > 0)[0][-1]])
     safe_off = int(htick[np.nonzero(hstate == State.SAFE_OFF)[0][0]])
-    assert safe_off - last_cmd <= cfg.watchdog_periods + cfg.fault_reaction_periods + 1
+    fault = int(htick[np.nonzero(hstate == State.FAULT)[0][0]])
+    assert fault - last_cmd == cfg.watchdog_periods + 1  # the last command's own period, then W missed
+    assert safe_off - fault == cfg.fault_reaction_periods
     # the last command is held for the watchdog time, then the torque is zero for good
     after = ttick > last_cmd + cfg.watchdog_periods
     assert after.sum() > 5
@@ -125,4 +127,5 @@ def test_estop_goes_to_safe_off_at_once(model: Model, paper_dir: Path, tmp_path:
     estop = next(e for e in ev if e["source"] == "host" and e["name"] == "estop")
     off = next(e for e in ev if e["source"] == "device" and e["name"] == "safe-off")
     assert off["tick"] - estop["tick"] <= 1
-    assert not any(e["name"] == "fault" and e["source"] == "device" for e in ev)  # straight to safe-off
+    assert not any(e["kind"] == "state" and e["name"] == "fault" for e in ev)  # straight to safe-off
+    assert any(e["kind"] == "fault" and e["name"] == "estop" for e in ev)

@@ -260,9 +260,10 @@ class Device:
                 u = np.zeros((2, 2))
         self._step(u)
         if self.state == State.FAULT:
-            self._fault_ticks += 1
+            # the period that raised the fault reports ``fault``; safe-off follows after the reaction
             if self._fault_ticks >= cfg.fault_reaction_periods:
                 self._set_state(State.SAFE_OFF, "fault reaction done")
+            self._fault_ticks += 1
         self.tick_count += 1
         self.stats.ticks = self.tick_count
         self.stats.torque_clamped_periods = self.guard.clamped
