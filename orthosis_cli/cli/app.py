@@ -7,7 +7,16 @@ from typing import Annotated
 import typer
 
 from orthosis_cli import __version__
-from orthosis_cli.cli import analyze, assemble, identify_ankle, identify_shank, identify_thigh_torso, info
+from orthosis_cli.cli import (
+    analyze,
+    assemble,
+    identify_ankle,
+    identify_shank,
+    identify_thigh_torso,
+    info,
+    rig_serve,
+    run_rig,
+)
 from orthosis_cli.cli.options import GLOBAL
 
 app = typer.Typer(
@@ -41,6 +50,8 @@ app.command("info")(info.main)
 app.command("identify-ankle")(identify_ankle.main)
 app.command("identify-shank")(identify_shank.main)
 app.command("identify-thigh-torso")(identify_thigh_torso.main)
+app.command("run-rig")(run_rig.main)
+app.command("rig-serve")(rig_serve.main)
 
 
 def main() -> None:
