@@ -41,6 +41,11 @@ reproduce: $(STAMP)
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --json > $(OUT)/analyze_lqr.json
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --set friction_mode=paper --json \
 	  > $(OUT)/analyze_mbc_table7_mode.json
+	# the virtual rig (Sect. 5): crouch-to-stand over the python-can virtual bus, lock-step
+	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
+	  --truth configs/rig/truth.yaml --out $(OUT)/rig_mbc.h5 --plot $(OUT)/fig13_rig_mbc.png --overwrite --json > $(OUT)/rig_mbc.json
+	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml -e crouch-to-stand \
+	  --truth configs/rig/truth.yaml --out $(OUT)/rig_lqr.h5 --plot $(OUT)/fig14_rig_lqr.png --overwrite --json > $(OUT)/rig_lqr.json
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
 	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite

@@ -55,4 +55,9 @@ app.command("rig-serve")(rig_serve.main)
 
 
 def main() -> None:
+    import signal
+
+    # behave like other Unix tools in a pipeline (`orthosis info f.h5 | head`): die quietly on a closed pipe
+    if hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     app()
