@@ -96,6 +96,17 @@ def test_failed_write_leaves_nothing_behind(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
+def test_outputs_get_the_usual_file_permissions(tmp_path: Path) -> None:
+    import os
+
+    out = tmp_path / "x.h5"
+    with artefacts.write_h5(out, artefacts.Provenance(kind="orthosis/model")):
+        pass
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
 def test_existing_output_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "x.h5"
     out.write_text("keep me")
