@@ -85,7 +85,12 @@ def _import_loaders() -> None:
     # modules that register loaders for their own kinds
     import importlib
 
-    for mod in ("orthosis_cli.control.controllers", "orthosis_cli.results"):
+    for mod in (
+        "orthosis_cli.control.controllers",
+        "orthosis_cli.results",
+        "orthosis_cli.sim.simulate",
+        "orthosis_cli.sim.viability",
+    ):
         try:
             importlib.import_module(mod)
         except ModuleNotFoundError as exc:

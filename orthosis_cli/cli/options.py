@@ -27,6 +27,13 @@ SetOpt = Annotated[
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a machine-readable summary on stdout.")]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks for errors.")]
 ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="Model artefact (YAML or HDF5).")]
+ModelSetOpt = Annotated[
+    Optional[list[str]],
+    typer.Option(
+        "--model-set",
+        help="Override one model value: dotted.key=value, e.g. assumptions.supported_mass_kg=23 (repeatable).",
+    ),
+]
 ControllerOpt = Annotated[Path, typer.Option("--controller", help="Controller gains artefact (YAML or HDF5).")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (results are reproducible for a given seed).")]
 WorkersOpt = Annotated[

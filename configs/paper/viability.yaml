@@ -1,0 +1,32 @@
+# orthosis viability: region of viability over balanced initial conditions (Sect. 4.2).
+# The paper does not give its grid. Figs. 11-12 plot the knee on x (flexed, negative, to the
+# left) and the hip on y (extended, negative, at the bottom). This range contains the crouched
+# start of Sect. 4.1 (knee -23.6, hip 54.0) and reproduces the paper's peak-torque maxima over
+# the map (about 19 Nm MBC, 23 Nm LQR); a wider one (knee to -60, hip to 80) reaches 36 Nm.
+grid:
+  knee_deg: [-30.0, 0.0]
+  hip_deg: [-20.0, 60.0]
+  knee_points: 13           # 2.5 deg
+  hip_points: 33            # 2.5 deg
+duration_s: 5.0
+plant:
+  ankle_stiffness: true
+  ankle_damping: true
+  viscous: true
+  coulomb: true
+  bias: true
+  torque_limit_nm: null
+thresholds:
+  settle_band_deg: 2.0
+  hyperextension_deg: 2.0
+  destabilised_deg: 95.0
+# Compiled fixed-step RK4; metrics sampled at every step. A cell stops early once it has
+# destabilised or come to rest well inside the settling band (classifications unchanged:
+# see docs/simulation.md).
+engine:
+  dt_s: 0.001
+  early_stop: true
+  rest_speed_deg_s: 0.05
+  rest_margin_deg: 0.5
+  rest_torque_margin_nm: 0.1
+chunk_cells: 64

@@ -1,0 +1,118 @@
+"""``orthosis viability``: the region of viability over balanced initial conditions (Sect. 4.2)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+from orthosis_cli.cli.options import (
+    ConfigOpt,
+    ControllerOpt,
+    DaskOpt,
+    DebugOpt,
+    JsonOpt,
+    ModelOpt,
+    ModelSetOpt,
+    OutOpt,
+    OverwriteOpt,
+    PlotOpt,
+    SetOpt,
+    WorkersOpt,
+    cli_errors,
+    emit_json,
+    overrides,
+)
+
+
+def main(
+    model: ModelOpt,
+    controller: ControllerOpt,
+    out: OutOpt,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    model_set: ModelSetOpt = None,
+    overwrite: OverwriteOpt = False,
+    workers: WorkersOpt = None,
+    dask: DaskOpt = None,
+    shard: Annotated[
+        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted run from OUT.partial.h5.")] = False,
+    json_: JsonOpt = False,
+    plot: PlotOpt = None,
+    debug: DebugOpt = False,
+) -> None:
+    """Simulate every balanced initial condition of a knee x hip grid and classify it (Figs. 11-12)."""
+    with cli_errors(debug):
+        from orthosis_cli import artefacts
+        from orthosis_cli.api import load_model
+        from orthosis_cli.config import dump_yaml, load
+        from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
+        from orthosis_cli.parallel import make_executor
+        from orthosis_cli.sim import viability as vb
+
+        cfg = load(vb.ViabilityConfig, config, overrides(set_))
+        sh = vb.parse_shard(shard)
+        mo = overrides(model_set)
+        m = load_model(model, mo)
+        spec = read_spec(controller)
+        ctl = make_controller(spec, m)
+        spec_yaml = dump_yaml(spec_to_mapping(spec))
+        prov = artefacts.Provenance.for_inputs(
+            vb.VIABILITY_KIND,
+            [model, controller, config],
+            dump_yaml(cfg),
+            model_overrides=mo,
+            controller_spec=spec_to_mapping(spec),
+        )
+        with make_executor(workers, dask) as ex, _Bar() as bar:
+            res = vb.run(
+                m,
+                ctl,
+                cfg,
+                out,
+                prov,
+                controller_yaml=spec_yaml,
+                executor=ex,
+                shard=sh,
+                resume=resume,
+                overwrite=overwrite,
+                progress=bar.update,
+            )
+        if plot is not None and sh == (1, 1):
+            from orthosis_cli import plots
+
+            plots.viability_figure(vb.read_map(out), plot, title=f"{ctl.name}")
+        if json_:
+            emit_json({"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions})
+            return
+        for k, v in res.fractions.items():
+            typer.echo(f"{k:>20} {100 * v:6.1f} %")
+        typer.echo(f"wrote {out}")
+
+
+class _Bar:
+    """A rich progress bar on stderr, fed by ``update(done, total)``."""
+
+    def __enter__(self) -> _Bar:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+        self._p = Progress(
+            "chunks",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=True,
+        )
+        self._p.__enter__()
+        self._task = self._p.add_task("viability", total=None)
+        return self
+
+    def update(self, done: int, total: int) -> None:
+        self._p.update(self._task, completed=done, total=total)
+
+    def __exit__(self, *exc: object) -> None:
+        self._p.__exit__(None, None, None)

@@ -1,0 +1,244 @@
+r"""Crouch-to-stand in simulation (Sect. 4.1): one closed-loop trajectory and its metrics.
+
+:func:`simulate` integrates the closed loop of Fig. 8 — the plant
+(:class:`~orthosis_cli.model.plant.Plant`: Eq. 1 with the foot torque
+:math:`u_1 = -M_a` of Eq. 8 and the non-nominal terms of Eq. 12) driven by a
+controller (Eq. 15, 16 or 25) — from a balanced initial condition (Eq. 21), and
+evaluates the metrics of :mod:`orthosis_cli.sim.metrics` on the sampled
+trajectory.  The default start is the crouched condition of Sect. 4.1:
+:math:`q - q_0 = [\approx 4, -23.6, 54.0]` deg with the ankle solved for balance.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.config import FieldError, finite, positive, require
+from orthosis_cli.control.controllers import Controller
+from orthosis_cli.errors import ArtefactError, ConfigError
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.sim.integrate import ClosedLoop, rk4
+from orthosis_cli.sim.metrics import Metrics, MetricThresholds, trajectory_metrics
+
+Array = NDArray[Any]
+
+TRAJECTORY_KIND = "orthosis/trajectory"
+
+#: the crouched, balanced start of Sect. 4.1 (knee, hip; the ankle follows from Eq. 21)
+CROUCHED_KNEE_DEG = -23.6
+CROUCHED_HIP_DEG = 54.0
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """Joint angles relative to upright (deg) and joint speeds (deg/s).
+
+    ``ankle_deg`` null: solve Eq. 21 for the balanced ankle angle.
+    """
+
+    knee_deg: float = CROUCHED_KNEE_DEG
+    hip_deg: float = CROUCHED_HIP_DEG
+    ankle_deg: float | None = None
+    velocities_deg_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        finite(self.knee_deg, "knee_deg")
+        finite(self.hip_deg, "hip_deg")
+        if self.ankle_deg is not None:
+            finite(self.ankle_deg, "ankle_deg")
+        for i, v in enumerate(self.velocities_deg_s):
+            finite(v, f"velocities_deg_s[{i}]")
+
+    def state(self, model: Model) -> Array:
+        """x0 = [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s); raises ModelError without a balanced ankle."""
+        knee = math.radians(self.knee_deg)
+        hip = math.radians(self.hip_deg)
+        if self.ankle_deg is None:
+            q1 = float(model.balanced_ankle(knee, hip))
+        else:
+            q1 = math.pi / 2 + math.radians(self.ankle_deg)
+        return np.array([q1, knee, hip, *np.radians(self.velocities_deg_s)])
+
+
+@dataclass(frozen=True)
+class IntegratorSettings:
+    """``rk4``: fixed step ``dt_s`` (the viability engine's scheme); others: scipy ``solve_ivp``."""
+
+    method: Literal["rk4", "RK45", "DOP853", "LSODA", "Radau", "BDF"] = "rk4"
+    dt_s: float = 1e-3
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    sample_rate_hz: float = 1000.0
+
+    def __post_init__(self) -> None:
+        positive(self.dt_s, "dt_s")
+        positive(self.rtol, "rtol")
+        positive(self.atol, "atol")
+        positive(self.sample_rate_hz, "sample_rate_hz")
+        if self.method == "rk4":
+            ratio = 1.0 / (self.sample_rate_hz * self.dt_s)
+            require(
+                abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1,
+                "sample_rate_hz",
+                f"with method rk4 the sample interval must be a whole number of steps dt_s={self.dt_s:g}, "
+                f"got {self.sample_rate_hz:g} Hz",
+            )
+
+
+@dataclass(frozen=True)
+class SimulateConfig:
+    """Body of ``configs/paper/simulate.yaml``."""
+
+    initial: InitialCondition = field(default_factory=InitialCondition)
+    duration_s: float = 5.0
+    plant: PlantOptions = field(default_factory=PlantOptions)
+    integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
+    thresholds: MetricThresholds = field(default_factory=MetricThresholds)
+
+    def __post_init__(self) -> None:
+        positive(self.duration_s, "duration_s")
+        n = self.duration_s * self.integrator.sample_rate_hz
+        if abs(n - round(n)) > 1e-6:
+            raise FieldError(
+                "duration_s", f"must be a whole number of samples at {self.integrator.sample_rate_hz:g} Hz"
+            )
+
+
+@dataclass
+class Trajectory:
+    """A sampled closed-loop trajectory: ``u`` columns are [ankle (foot), knee, hip] applied torques."""
+
+    t: Array
+    q: Array
+    qd: Array
+    qdd: Array
+    u: Array
+    L: Array
+    zmp: Array
+    signals: dict[str, Array]
+    metrics: Metrics
+    controller: str = ""
+    support: tuple[float, float] = (-0.035, 0.110)
+
+
+def sample_times(cfg: SimulateConfig) -> Array:
+    n = round(cfg.duration_s * cfg.integrator.sample_rate_hz)
+    return np.arange(n + 1) / cfg.integrator.sample_rate_hz
+
+
+def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
+    """States at :func:`sample_times`, shape (T, 6)."""
+    s = cfg.integrator
+    t = sample_times(cfg)
+    if s.method == "rk4":
+        every = round(1.0 / (s.sample_rate_hz * s.dt_s))
+        n_steps = (len(t) - 1) * every
+        return rk4(loop.rhs, x0, s.dt_s, n_steps, every)
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(loop.rhs, (0.0, float(t[-1])), x0, method=s.method, t_eval=t, rtol=s.rtol, atol=s.atol)
+    if not sol.success:
+        raise ConfigError(f"integrator.method {s.method}: integration failed ({sol.message})")
+    return np.asarray(sol.y.T)
+
+
+def simulate(model: Model, controller: Controller, cfg: SimulateConfig = SimulateConfig()) -> Trajectory:
+    """Simulate the closed loop from ``cfg.initial`` for ``cfg.duration_s`` and compute the metrics."""
+    loop = ClosedLoop(Plant(model, cfg.plant), controller)
+    x0 = cfg.initial.state(model)
+    t = sample_times(cfg)
+    X = integrate_states(loop, x0, cfg)
+    out = loop.outputs(X)
+    q, qd = X[:, :3], X[:, 3:]
+    a = model.params.assumptions
+    support = (a.support_heel_m, a.support_toe_m)
+    metrics = trajectory_metrics(t, q, out["u"][:, 1:], out["zmp"], support, cfg.thresholds)
+    signals = {k: np.asarray(v) for k, v in controller.signals(q, qd).items()}
+    return Trajectory(
+        t=t,
+        q=q,
+        qd=qd,
+        qdd=out["qdd"],
+        u=out["u"],
+        L=out["L"],
+        zmp=out["zmp"],
+        signals=signals,
+        metrics=metrics,
+        controller=controller.name,
+        support=support,
+    )
+
+
+def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: bool = False) -> Path:
+    """Write a trajectory artefact (kind ``orthosis/trajectory``)."""
+    from orthosis_cli import artefacts
+
+    with artefacts.write_h5(path, prov, overwrite) as fh:
+        fh["t"] = traj.t
+        fh["t"].attrs["units"] = "s"
+        for name, unit in (("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2")):
+            fh[name] = traj.q if name == "q" else traj.qd if name == "qd" else traj.qdd
+            fh[name].attrs["units"] = unit
+            fh[name].attrs["columns"] = "ankle,knee,hip"
+        fh["u"] = traj.u
+        fh["u"].attrs["units"] = "Nm"
+        fh["u"].attrs["columns"] = "ankle (foot on shank),knee,hip"
+        fh["L"] = traj.L
+        fh["L"].attrs["units"] = "kg m^2/s"
+        fh["zmp"] = traj.zmp
+        fh["zmp"].attrs["units"] = "m, anterior-positive, about the ankle"
+        fh["zmp"].attrs["support_m"] = np.asarray(traj.support)
+        grp = fh.create_group("signals")
+        for k, v in traj.signals.items():
+            grp[k] = v
+        met = fh.create_group("metrics")
+        d = traj.metrics.as_dict()
+        for k, v in d.items():
+            met.attrs[k] = np.nan if v is None else v
+        met.attrs["json"] = json.dumps(d)
+        fh.attrs["controller"] = traj.controller
+    return Path(path)
+
+
+def read_trajectory(path: str | Path) -> Trajectory:
+    """A :class:`Trajectory` from an ``orthosis/trajectory`` artefact."""
+    from orthosis_cli import artefacts
+
+    with artefacts.open_h5(path, TRAJECTORY_KIND) as fh:
+        try:
+            d = json.loads(fh["metrics"].attrs["json"])
+            vals: dict[str, Any] = {k: (math.nan if v is None else v) for k, v in d.items()}
+            metrics = Metrics(**vals)
+            support = tuple(float(v) for v in fh["zmp"].attrs["support_m"])
+            return Trajectory(
+                t=fh["t"][()],
+                q=fh["q"][()],
+                qd=fh["qd"][()],
+                qdd=fh["qdd"][()],
+                u=fh["u"][()],
+                L=fh["L"][()],
+                zmp=fh["zmp"][()],
+                signals={k: fh["signals"][k][()] for k in fh["signals"]},
+                metrics=metrics,
+                controller=str(fh.attrs.get("controller", "")),
+                support=(support[0], support[1]),
+            )
+        except KeyError as exc:
+            raise ArtefactError(f"{path}: trajectory artefact lacks {exc}") from None
+
+
+def _register() -> None:
+    from orthosis_cli.api import register
+
+    register(TRAJECTORY_KIND)(read_trajectory)
+
+
+_register()
