@@ -1,0 +1,90 @@
+"""The compiled closed loop is the same closed loop as Plant.accel + controller.torques."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orthosis_cli.control.controllers import load_controller
+from orthosis_cli.errors import ConfigError
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.sim import integrate
+
+CONTROLLERS = ("mbc", "mbc_linearized", "lqr", "passive")
+PLANTS = {
+    "full": PlantOptions(),
+    "saturated": PlantOptions(torque_limit_nm=8.0),
+    "frictionless": PlantOptions.frictionless(),
+    "no_foot": PlantOptions(ankle_stiffness=False, bias=False),
+}
+
+
+def _states(n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-0.8, 0.8, (n, 3)) + np.array([math.pi / 2, 0.0, 0.0])
+    qd = rng.uniform(-2.0, 2.0, (n, 3))
+    # include exact rest and speeds inside the Coulomb smoothing width
+    qd[:5] = 0.0
+    qd[5:10] *= 0.01
+    return np.concatenate([q, qd], axis=1)
+
+
+@pytest.mark.parametrize("ctrl", CONTROLLERS)
+@pytest.mark.parametrize("plant_name", list(PLANTS))
+def test_compiled_loop_matches_plant_accel_and_controller_torques(
+    model: Model, paper_dir: Path, ctrl: str, plant_name: str
+) -> None:
+    controller = load_controller(paper_dir / f"{ctrl}.yaml", model)
+    loop = integrate.ClosedLoop(Plant(model, PLANTS[plant_name]), controller)
+    X = _states(300, seed=hash((ctrl, plant_name)) % 2**32)
+    ref = loop.outputs(X)
+    got = integrate.eval_batch(X, integrate.pack(loop.plant, controller))
+
+    def rel(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+    assert rel(got[:, :3], ref["qdd"]) < 1e-12
+    assert rel(got[:, 3:5], ref["u"][:, 1:]) < 1e-12
+    if PLANTS[plant_name].ankle_stiffness:
+        assert rel(got[:, 5], ref["u"][:, 0]) < 1e-12
+    assert rel(got[:, 7], ref["L"]) < 1e-12
+    # the ZMP divides by the vertical ground force: compare per state
+    zr = np.abs(got[:, 6] - ref["zmp"]) / np.maximum(np.abs(ref["zmp"]), 1e-3)
+    assert np.max(zr) < 1e-10
+
+
+def test_compiled_rhs_single_equals_closed_loop_rhs(model: Model, paper_dir: Path) -> None:
+    controller = load_controller(paper_dir / "mbc.yaml", model)
+    loop = integrate.ClosedLoop(Plant(model), controller)
+    p = integrate.pack(loop.plant, controller)
+    for x in _states(20, seed=3):
+        np.testing.assert_allclose(integrate.rhs_single(x, p), loop.rhs(0.0, x), rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_rk4_follows_numpy_rk4_step_for_step(model: Model, paper_dir: Path) -> None:
+    controller = load_controller(paper_dir / "lqr.yaml", model)
+    loop = integrate.ClosedLoop(Plant(model), controller)
+    x0 = np.array([float(model.balanced_ankle(-0.4, 0.9)), -0.4, 0.9, 0, 0, 0])
+    X = integrate.rk4(loop.rhs, x0, 1e-3, 800)
+    out = loop.outputs(X)
+    raw = integrate.run_cells(
+        x0[None], integrate.pack(loop.plant, controller), 1e-3, 800, 0.035, 1.66, 0.035, False, 1e-3, 0.01, 0.1
+    )[0]
+    r = dict(zip(integrate.CELL_FIELDS, raw, strict=True))
+    assert r["peak_torque_hip_nm"] == pytest.approx(np.abs(out["u"][:, 2]).max(), rel=1e-10)
+    assert r["peak_torque_knee_nm"] == pytest.approx(np.abs(out["u"][:, 1]).max(), rel=1e-10)
+    assert r["max_knee_rad"] == pytest.approx(X[:, 1].max(), rel=1e-10, abs=1e-12)
+    assert r["zmp_min_m"] == pytest.approx(out["zmp"].min(), rel=1e-9)
+    assert r["n_samples"] == 801
+
+
+def test_unknown_controller_type_is_refused_by_the_engine(model: Model) -> None:
+    class Other:
+        name = "other"
+
+    with pytest.raises(ConfigError, match="not supported by the batch engine"):
+        integrate.pack(Plant(model), Other())  # type: ignore[arg-type]
