@@ -124,7 +124,7 @@ def test_merge_refuses_shards_of_different_maps_missing_or_overlapping(
     other = tmp_path / "other.h5"
     _run(model, paper_dir, other, cfg=replace(SMALL, duration_s=0.5), shard=(2, 2))
     prov = Provenance(kind=vb.VIABILITY_KIND)
-    with pytest.raises(ConfigError, match="shard of a different map .its config differs"):
+    with pytest.raises(ConfigError, match=r"shard of a different map \(its config differs"):
         vb.merge([s1, other], tmp_path / "m.h5", prov)
     with pytest.raises(ConfigError, match="shards missing: 2/2"):
         vb.merge([s1], tmp_path / "m.h5", prov)
@@ -241,8 +241,16 @@ def test_cli_viability_bad_input_one_line_no_output(
     out = tmp_path / "map.h5"
     res = runner.invoke(
         app,
-        ["viability", "-m", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml"), *extra]
-        + ["--out", str(out)],
+        [
+            "viability",
+            "-m",
+            str(paper_dir / "model.yaml"),
+            "--controller",
+            str(paper_dir / "mbc.yaml"),
+            *extra,
+            "--out",
+            str(out),
+        ],
     )
     assert res.exit_code != 0
     assert message in res.output
@@ -253,8 +261,17 @@ def test_cli_merge_refuses_a_trajectory_file(tmp_path: Path, paper_dir: Path) ->
     traj = tmp_path / "t.h5"
     r = runner.invoke(
         app,
-        ["simulate", "-m", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "passive.yaml")]
-        + ["--set", "duration_s=0.01", "--out", str(traj)],
+        [
+            "simulate",
+            "-m",
+            str(paper_dir / "model.yaml"),
+            "--controller",
+            str(paper_dir / "passive.yaml"),
+            "--set",
+            "duration_s=0.01",
+            "--out",
+            str(traj),
+        ],
     )
     assert r.exit_code == 0, r.output
     res = runner.invoke(app, ["merge", str(traj), "--out", str(tmp_path / "m.h5")])
