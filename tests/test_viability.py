@@ -287,11 +287,12 @@ def test_cli_shards_then_merge_and_plot(tmp_path: Path, paper_dir: Path) -> None
     for k in (1, 2):
         r = runner.invoke(app, [*base, "--shard", f"{k}/2", "--out", str(tmp_path / f"s{k}.h5")])
         assert r.exit_code == 0, r.output
-    r = runner.invoke(app, ["merge", str(tmp_path / "s1.h5"), str(tmp_path / "s2.h5"), "--out", str(tmp_path / "m.h5")])
+    merge_args = ["merge", str(tmp_path / "s1.h5"), str(tmp_path / "s2.h5"), "--out", str(tmp_path / "m.h5")]
+    r = runner.invoke(app, [*merge_args, "--plot", str(tmp_path / "m.png")])
     assert r.exit_code == 0, r.output
     r = runner.invoke(app, [*base, "--out", str(tmp_path / "w.h5"), "--plot", str(tmp_path / "w.png")])
     assert r.exit_code == 0, r.output
     a, b = _read(tmp_path / "m.h5"), _read(tmp_path / "w.h5")
     _assert_bitwise_equal(a, b)
-    if (tmp_path / "w.png").exists():
-        assert (tmp_path / "w.png").stat().st_size > 5_000
+    assert (tmp_path / "w.png").stat().st_size > 5_000
+    assert (tmp_path / "m.png").stat().st_size > 5_000

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from orthosis_cli.cli.options import DebugOpt, JsonOpt, OutOpt, OverwriteOpt, cli_errors, emit_json
+from orthosis_cli.cli.options import DebugOpt, JsonOpt, OutOpt, OverwriteOpt, PlotOpt, cli_errors, emit_json
 
 
 def main(
@@ -15,6 +15,7 @@ def main(
     out: OutOpt,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
+    plot: PlotOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Merge shards of one viability map; refuses shards of different grids, configs, models or controllers."""
@@ -24,6 +25,10 @@ def main(
 
         prov = artefacts.Provenance.for_inputs(vb.VIABILITY_KIND, list(shards))
         res = vb.merge(shards, out, prov, overwrite)
+        if plot is not None:
+            from orthosis_cli import plots
+
+            plots.viability_figure(vb.read_map(out), plot)
         if json_:
             emit_json({"out": str(out), "fractions": res.fractions})
             return

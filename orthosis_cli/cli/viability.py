@@ -80,10 +80,13 @@ def main(
                 overwrite=overwrite,
                 progress=bar.update,
             )
-        if plot is not None and sh == (1, 1):
-            from orthosis_cli import plots
+        if plot is not None:
+            if sh == (1, 1):
+                from orthosis_cli import plots
 
-            plots.viability_figure(vb.read_map(out), plot, title=f"{ctl.name}")
+                plots.viability_figure(vb.read_map(out), plot, title=ctl.name)
+            else:
+                typer.echo("note: --plot skipped for a shard; use `orthosis merge ... --plot`", err=True)
         if json_:
             emit_json({"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions})
             return
