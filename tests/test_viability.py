@@ -59,20 +59,31 @@ def _assert_bitwise_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) ->
         assert a[k].tobytes() == b[k].tobytes(), k
 
 
-@pytest.mark.parametrize("name", ["mbc", "lqr"])
-def test_engine_classifications_equal_tight_tolerance_adaptive_integration(
-    model: Model, paper_dir: Path, name: str
-) -> None:
-    # 7 x 7 cells over the default region, full 5 s horizon; the 21 x 21 check is in the benchmark
-    cfg = replace(vb.ViabilityConfig(), grid=replace(vb.GridConfig(), knee_points=7, hip_points=7))
+def _identity(model: Model, paper_dir: Path, name: str, n: int) -> None:
+    cfg = replace(vb.ViabilityConfig(), grid=replace(vb.GridConfig(), knee_points=n, hip_points=n))
     ctl, _ = _ctl(model, paper_dir, name)
     K, H = _grid(cfg)
     fast = vb.compute_cells(model, ctl, cfg, K, H)
     ref = vb.reference_cells(model, ctl, cfg, K, H, method="DOP853", rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(fast["outcome"], ref["outcome"])
     assert len(set(fast["outcome"].tolist())) >= 2  # the grid exercises more than one outcome
+    # states agree to ~1e-5 deg; torques at the fast initial transient to ~1e-4 relative
     np.testing.assert_allclose(fast["peak_torque_nm"], ref["peak_torque_nm"], rtol=1e-3)
     np.testing.assert_allclose(fast["settling_time_s"], ref["settling_time_s"], atol=2e-3)
+
+
+@pytest.mark.slow
+def test_engine_classifications_equal_tight_tolerance_adaptive_integration_21x21_mbc(
+    model: Model, paper_dir: Path
+) -> None:
+    # full 5 s horizon over the default region; the benchmark repeats this for both controllers at rtol 1e-10
+    _identity(model, paper_dir, "mbc", 21)
+
+
+def test_engine_classifications_equal_tight_tolerance_adaptive_integration_7x7_lqr(
+    model: Model, paper_dir: Path
+) -> None:
+    _identity(model, paper_dir, "lqr", 7)
 
 
 @pytest.mark.parametrize("name", ["mbc", "lqr"])
