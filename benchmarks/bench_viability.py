@@ -59,9 +59,10 @@ def baseline(model, ctl, cfg, knee, hip):  # type: ignore[no-untyped-def]
     X0 = vb.initial_states(model, knee, hip)
     t = np.arange(cfg.n_steps + 1) * cfg.engine.dt_s
     a = model.params.assumptions
-    costs, integ_costs, outcomes = [], [], []
+    costs, integ_costs, cpu, outcomes = [], [], [], []
     th = cfg.thresholds
     for x0 in X0:
+        c0 = time.process_time()
         t0 = time.perf_counter()
         sol = solve_ivp(loop.rhs, (0.0, t[-1]), x0, method="RK45", t_eval=t, rtol=1e-6, atol=1e-8)
         t1 = time.perf_counter()
@@ -71,19 +72,22 @@ def baseline(model, ctl, cfg, knee, hip):  # type: ignore[no-untyped-def]
         h, z, d = bool(m["hyperextended"]), bool(m["zmp_exit"]), bool(m["destabilised"])
         outcomes.append(vb.DESTABILISED if d else vb.BOTH if h and z else vb.HYPER if h else vb.ZMP_EXIT if z else 0)
         t2 = time.perf_counter()
+        cpu.append(time.process_time() - c0)
         integ_costs.append(t1 - t0)
         costs.append(t2 - t0)
-    return np.array(costs), np.array(integ_costs), np.array(outcomes, dtype=np.int8)
+    return np.array(costs), np.array(integ_costs), np.array(cpu), np.array(outcomes, dtype=np.int8)
 
 
 def engine_cost(model, ctl, cfg, knee, hip, repeats: int = 3):  # type: ignore[no-untyped-def]
-    times = []
+    times, cpu = [], []
     res = None
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         res = vb.compute_cells(model, ctl, cfg, knee, hip)
         times.append((time.perf_counter() - t0) / knee.size)
-    return statistics.median(times), res
+        cpu.append((time.process_time() - c0) / knee.size)
+    return statistics.median(times), statistics.median(cpu), res
 
 
 def run_workers(model, ctl, spec_yaml, cfg, workers: int, tmp: Path) -> float:  # type: ignore[no-untyped-def]
@@ -107,6 +111,7 @@ def main() -> int:
     ctls = {n: load_controller(PAPER / f"{n}.yaml", model) for n in ("mbc", "lqr")}
     mbc = ctls["mbc"]
     cfg21, K21, H21 = grid(base_cfg, 21)
+    print(f"load average at start: {os.getloadavg()[0]:.1f}")
     print(
         f"machine: {os.cpu_count()} cores; default region knee {base_cfg.grid.knee_deg} deg, "
         f"hip {base_cfg.grid.hip_deg} deg"
@@ -116,9 +121,9 @@ def main() -> int:
     # 1. cost per cell, same initial conditions both ways
     rng = np.random.default_rng(0)
     sub = np.sort(rng.choice(K21.size, size=args.baseline_cells, replace=False))
-    b_cost, b_integ, b_out = baseline(model, mbc, cfg21, K21[sub], H21[sub])
-    e_cost, _ = engine_cost(model, mbc, cfg21, K21, H21)
-    e_sub_cost, e_sub = engine_cost(model, mbc, cfg21, K21[sub], H21[sub])
+    b_cost, b_integ, b_cpu, b_out = baseline(model, mbc, cfg21, K21[sub], H21[sub])
+    e_cost, e_cpu, _ = engine_cost(model, mbc, cfg21, K21, H21)
+    e_sub_cost, _, e_sub = engine_cost(model, mbc, cfg21, K21[sub], H21[sub])
     b_med = float(np.median(b_cost))
     print("\n== cost per cell (MBC, 5 s, full friction) ==")
     print(
@@ -129,7 +134,10 @@ def main() -> int:
         f"engine, 1 process, 21x21 = {K21.size} cells: {e_cost * 1e3:.3f} ms/cell "
         f"(same {sub.size} cells alone: {e_sub_cost * 1e3:.3f} ms/cell)"
     )
-    print(f"ratio (baseline / engine, 1 process): {b_med / e_cost:.0f}x")
+    print(
+        f"ratio (baseline / engine, 1 process): {b_med / e_cost:.0f}x wall-clock; "
+        f"{np.median(b_cpu) / e_cpu:.0f}x in CPU time ({np.median(b_cpu) * 1e3:.1f} vs {e_cpu * 1e3:.3f} ms)"
+    )
     agree = np.array_equal(b_out, e_sub["outcome"])
     print(
         f"classifications of the {sub.size} cells: engine == solve_ivp RK45: {agree} "
@@ -154,7 +162,7 @@ def main() -> int:
 
     # 3. scaling with grid size
     cfg81, K81, H81 = grid(base_cfg, 81)
-    c81, _ = engine_cost(model, mbc, cfg81, K81, H81, repeats=1)
+    c81, _, _ = engine_cost(model, mbc, cfg81, K81, H81, repeats=1)
     print("\n== scaling (engine, 1 process) ==")
     print(f"21x21: {e_cost * 1e3:.3f} ms/cell, {e_cost * K21.size:.2f} s total")
     print(
@@ -167,7 +175,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as d:
         w1 = run_workers(model, mbc, spec_yaml, cfg81, 1, Path(d))
         w2 = run_workers(model, mbc, spec_yaml, cfg81, 2, Path(d))
-    print("\n== workers (orthosis viability run, 81x81, chunks of 64, incl. process start-up) ==")
+    print(f"\nload average now: {os.getloadavg()[0]:.1f}")
+    print("== workers (orthosis viability run, 81x81, chunks of 64, incl. process start-up) ==")
     print(
         f"1 worker: {w1:.2f} s ({w1 / K81.size * 1e3:.3f} ms/cell); 2 workers: {w2:.2f} s "
         f"({w2 / K81.size * 1e3:.3f} ms/cell); speed-up {w1 / w2:.2f}x"
