@@ -66,6 +66,7 @@ def main(
             model_overrides=mo,
             controller_spec=spec_to_mapping(spec),
         )
+        artefacts.check_output(out, overwrite)  # before connecting to workers or a cluster
         with make_executor(workers, dask) as ex, _Bar() as bar:
             res = vb.run(
                 m,
