@@ -28,6 +28,11 @@ def _pyplot() -> Any:
     return plt
 
 
+def require() -> None:
+    """Fail early (before a long computation) when matplotlib is missing."""
+    _pyplot()
+
+
 def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
     """Angles (deg from upright), torques (Nm) and ZMP (mm) against time."""
     plt = _pyplot()

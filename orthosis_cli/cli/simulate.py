@@ -48,6 +48,10 @@ def main(
 
         cfg = load(SimulateConfig, config, overrides(set_))
         artefacts.check_output(out, overwrite)
+        if plot is not None:
+            from orthosis_cli import plots
+
+            plots.require()
         mo = overrides(model_set)
         m = load_model(model, mo)
         spec = read_spec(controller)

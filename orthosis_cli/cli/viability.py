@@ -67,6 +67,10 @@ def main(
             controller_spec=spec_to_mapping(spec),
         )
         artefacts.check_output(out, overwrite)  # before connecting to workers or a cluster
+        if plot is not None:
+            from orthosis_cli import plots
+
+            plots.require()
         with make_executor(workers, dask) as ex, _Bar() as bar:
             res = vb.run(
                 m,
