@@ -307,3 +307,26 @@ def test_cli_shards_then_merge_and_plot(tmp_path: Path, paper_dir: Path) -> None
     _assert_bitwise_equal(a, b)
     assert (tmp_path / "w.png").stat().st_size > 5_000
     assert (tmp_path / "m.png").stat().st_size > 5_000
+
+
+def test_default_grid_matches_the_papers_qualitative_claims(model: Model, paper_dir: Path) -> None:
+    # Sect. 4.2: no cell destabilises; peak torques over the map about 19 Nm (MBC) and 23 Nm (LQR);
+    # the LQR's peak torque is mainly a function of the initial hip angle
+    cfg = vb.ViabilityConfig()
+    K, H = _grid(cfg)
+    shape = (cfg.grid.hip_points, cfg.grid.knee_points)
+    peaks = {}
+    for name in ("mbc", "lqr"):
+        ctl, _ = _ctl(model, paper_dir, name)
+        res = vb.compute_cells(model, ctl, cfg, K, H)
+        assert not np.any(res["outcome"] == vb.DESTABILISED), name
+        assert not np.any(res["outcome"] == vb.NO_IC), name
+        peaks[name] = res["peak_torque_nm"].reshape(shape)
+    assert np.nanmax(peaks["mbc"]) == pytest.approx(19.0, abs=1.0)
+    assert np.nanmax(peaks["lqr"]) == pytest.approx(23.0, abs=1.0)
+    lqr = peaks["lqr"]
+    along_knee = np.nanmean(np.nanstd(lqr, axis=1))  # spread within a row (fixed hip)
+    along_hip = np.nanmean(np.nanstd(lqr, axis=0))  # spread within a column (fixed knee)
+    assert along_knee < 0.2 * along_hip
+    mbc = peaks["mbc"]
+    assert np.nanmean(np.nanstd(mbc, axis=1)) > 0.3 * np.nanmean(np.nanstd(mbc, axis=0))  # MBC: both angles
