@@ -85,12 +85,8 @@ def _import_loaders() -> None:
     # modules that register loaders for their own kinds
     import importlib
 
-    for mod in ("orthosis_cli.control.controllers", "orthosis_cli.results"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:
-                raise
+    for mod in ("orthosis_cli.control.controllers", "orthosis_cli.sim.simulate", "orthosis_cli.sim.viability"):
+        importlib.import_module(mod)
 
 
 def load(path: str | Path) -> Any:

@@ -14,8 +14,11 @@ from orthosis_cli.cli import (
     identify_shank,
     identify_thigh_torso,
     info,
+    merge,
     rig_serve,
     run_rig,
+    simulate,
+    viability,
 )
 from orthosis_cli.cli.options import GLOBAL
 
@@ -52,6 +55,9 @@ app.command("identify-shank")(identify_shank.main)
 app.command("identify-thigh-torso")(identify_thigh_torso.main)
 app.command("run-rig")(run_rig.main)
 app.command("rig-serve")(rig_serve.main)
+app.command("simulate")(simulate.main)
+app.command("viability")(viability.main)
+app.command("merge")(merge.main)
 
 
 def main() -> None:
