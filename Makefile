@@ -41,6 +41,23 @@ reproduce: $(STAMP)
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --json > $(OUT)/analyze_lqr.json
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --set friction_mode=paper --json \
 	  > $(OUT)/analyze_mbc_table7_mode.json
+	# crouch-to-stand in simulation (Sect. 4.1, Figs. 9-10) and the ZMP with the mass the paper's claim needs
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_mbc.h5 --plot $(OUT)/fig9_mbc.png --compare --overwrite --json > $(OUT)/sim_mbc.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_lqr.h5 --plot $(OUT)/fig10_lqr.png --overwrite --json > $(OUT)/sim_lqr.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --config configs/paper/simulate.yaml \
+	  --set plant.coulomb=false --set plant.bias=false --set plant.viscous=false --set plant.ankle_damping=false \
+	  --out $(OUT)/sim_mbc_frictionless.h5 --overwrite --json > $(OUT)/sim_mbc_frictionless.json
+	for m in 23 24; do for c in mbc lqr; do \
+	  $(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml --config configs/paper/simulate.yaml \
+	    --model-set assumptions.supported_mass_kg=$$m --out $(OUT)/sim_$${c}_$${m}kg.h5 --overwrite --json \
+	    > $(OUT)/sim_$${c}_$${m}kg.json || exit 1; done; done
+	# regions of viability (Sect. 4.2, Figs. 11-12)
+	$(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --config configs/paper/viability.yaml \
+	  --out $(OUT)/viability_mbc.h5 --plot $(OUT)/fig11_mbc.png --overwrite --json > $(OUT)/viability_mbc.json
+	$(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --config configs/paper/viability.yaml \
+	  --out $(OUT)/viability_lqr.h5 --plot $(OUT)/fig12_lqr.png --overwrite --json > $(OUT)/viability_lqr.json
 	# the virtual rig (Sect. 5): crouch-to-stand over the python-can virtual bus, lock-step
 	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
 	  --truth configs/rig/truth.yaml --out $(OUT)/rig_mbc.h5 --plot $(OUT)/fig13_rig_mbc.png --overwrite --json > $(OUT)/rig_mbc.json

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -89,6 +90,98 @@ def section_analyze(out: Path) -> list[str]:
     return lines
 
 
+def _json(out: Path, name: str) -> dict[str, Any] | None:
+    f = out / f"{name}.json"
+    return json.loads(f.read_text()) if f.exists() else None
+
+
+def _ms(v: float | None) -> str:
+    return "not settled" if v is None else f"{v:.2f} s"
+
+
+def section_simulation(out: Path) -> list[str]:
+    rows = [
+        ("MBC, full friction", "sim_mbc", "15.5 Nm", "2.7 s"),
+        ("MBC, frictionless", "sim_mbc_frictionless", "", "2.7 s"),
+        ("LQR, full friction", "sim_lqr", "21.3 Nm", "0.5 s"),
+    ]
+    lines = [
+        "",
+        "## Crouch-to-stand in simulation (`orthosis simulate`, Sect. 4.1)",
+        "",
+        "From knee -23.6 deg, hip 54.0 deg, ankle balanced, at rest, 5 s. ZMP with the pendulum's own mass.",
+        "",
+        "| plant | peak torque | paper | settling (2 deg) | paper | ZMP min..max | time outside support "
+        "| knee hyperext. |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for label, name, p_peak, p_settle in rows:
+        d = _json(out, name)
+        if d is None:
+            continue
+        lines.append(
+            f"| {label} | {d['peak_torque_nm']:.2f} Nm | {p_peak} | {_ms(d['settling_time_s'])} | {p_settle} | "
+            f"{1000 * d['zmp_min_m']:.1f}..{1000 * d['zmp_max_m']:.1f} mm | {d['zmp_time_outside_s']:.3f} s | "
+            f"{d['peak_knee_hyperextension_deg']:.2f} deg |"
+        )
+    lines += [
+        "",
+        "Where the knee snaps into hyperextension the feet momentarily unload (vertical reaction near zero),",
+        "so the computed ZMP diverges there; such runs count as ZMP exits.",
+    ]
+    lines += ["", "ZMP against the mass the feet carry (the paper reports no exit; the mass is not given):", ""]
+    lines += ["| controller | mass | ZMP min | time outside |", "| --- | --- | --- | --- |"]
+    for c in ("mbc", "lqr"):
+        d0 = _json(out, f"sim_{c}")
+        if d0 is not None:
+            lines.append(
+                f"| {c} | pendulum (10.47 kg) | {1000 * d0['zmp_min_m']:.1f} mm | {d0['zmp_time_outside_s']:.3f} s |"
+            )
+        for m in (23, 24):
+            d = _json(out, f"sim_{c}_{m}kg")
+            if d is not None:
+                lines.append(f"| {c} | {m} kg | {1000 * d['zmp_min_m']:.1f} mm | {d['zmp_time_outside_s']:.3f} s |")
+    return lines
+
+
+def section_viability(out: Path) -> list[str]:
+    lines = ["", "## Regions of viability (`orthosis viability`, Sect. 4.2)", ""]
+    names = ("viable", "knee_hyperextension", "zmp_exit", "both", "destabilised", "no_balanced_ic")
+    lines += ["| controller | " + " | ".join(names) + " | hyperextension in total | paper |"]
+    lines += ["| --- " * (len(names) + 3) + "|"]
+    paper = {"mbc": "about 30% hyperextend, none destabilise", "lqr": "about 44% hyperextend, none destabilise"}
+    for c in ("mbc", "lqr"):
+        d = _json(out, f"viability_{c}")
+        if d is None:
+            continue
+        f = d["fractions"]
+        hyper = f["knee_hyperextension"] + f["both"]
+        cells = " | ".join(f"{100 * f[n]:.1f}%" for n in names)
+        lines.append(f"| {c} | {cells} | {100 * hyper:.1f}% | {paper[c]} |")
+    lines += ["", "Default grid: configs/paper/viability.yaml (the paper does not give its grid)."]
+    return lines
+
+
+def section_rig(out: Path) -> list[str]:
+    lines = ["", "## Crouch-to-stand on the virtual rig (`orthosis run-rig`, Sect. 5)", ""]
+    lines += ["| controller | view | peak torque | settling | ZMP min..max | knee hyperext. |", "| --- " * 6 + "|"]
+    for c in ("mbc", "lqr"):
+        d = _json(out, f"rig_{c}")
+        if d is None:
+            continue
+        for view, m in d["metrics"].items():
+            lines.append(
+                f"| {c} | {view} | {m['peak_torque_nm']:.2f} Nm | {_ms(m['settling_time_s'])} | "
+                f"{1000 * m['zmp_min_m']:.1f}..{1000 * m['zmp_max_m']:.1f} mm | "
+                f"{m['peak_knee_hyperextension_deg']:.2f} deg |"
+            )
+    lines += [
+        "",
+        "Non-idealities as in configs/rig/truth.yaml (sensor noise, chatter, extra Coulomb friction, limits).",
+    ]
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     out = Path(args[0] if args else "results")
@@ -96,6 +189,9 @@ def main(argv: list[str] | None = None) -> int:
     lines += section_model(out)
     lines += section_identified(out)
     lines += section_analyze(out)
+    lines += section_simulation(out)
+    lines += section_viability(out)
+    lines += section_rig(out)
     np.set_printoptions(precision=4)
     sys.stdout.write("\n".join(lines) + "\n")
     return 0

@@ -287,7 +287,7 @@ def test_cli_merge_refuses_a_trajectory_file(tmp_path: Path, paper_dir: Path) ->
     assert r.exit_code == 0, r.output
     res = runner.invoke(app, ["merge", str(traj), "--out", str(tmp_path / "m.h5")])
     assert res.exit_code != 0
-    assert "is a orthosis/trajectory artefact, expected orthosis/viability" in res.output
+    assert "is of kind orthosis/trajectory, expected orthosis/viability" in res.output
     assert not (tmp_path / "m.h5").exists()
 
 
