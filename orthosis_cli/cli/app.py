@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from orthosis_cli import __version__
-from orthosis_cli.cli import analyze, assemble, info
+from orthosis_cli.cli import analyze, assemble, info, synthesize
 from orthosis_cli.cli.options import GLOBAL
 
 app = typer.Typer(
@@ -38,6 +38,7 @@ def _root(
 app.command("assemble")(assemble.main)
 app.command("analyze")(analyze.main)
 app.command("info")(info.main)
+app.command("synthesize")(synthesize.main)
 
 
 def main() -> None:

@@ -1,0 +1,118 @@
+"""``orthosis synthesize``: MBC or LQR gains by closed-loop pole placement (Sect. 3.1, 4.1)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Optional
+
+import typer
+
+from orthosis_cli.cli.options import (
+    ConfigOpt,
+    DaskOpt,
+    DebugOpt,
+    JsonOpt,
+    ModelOpt,
+    OutOpt,
+    OverwriteOpt,
+    SeedOpt,
+    SetOpt,
+    WorkersOpt,
+    cli_errors,
+    emit_json,
+    overrides,
+)
+
+TypeOpt = Annotated[
+    Literal["mbc", "lqr"], typer.Option("--type", "-t", help="mbc (Eq. 15, annealing) or lqr (Eq. 24, quasi-Newton).")
+]
+YamlOutOpt = Annotated[
+    Optional[Path],
+    typer.Option("--yaml-out", help="YAML copy of the chosen gains (default: --out with the suffix .yaml)."),
+]
+
+
+class _Bar:
+    """A rich progress bar on stderr (starts done, best J); silent when stderr is not a terminal."""
+
+    def __init__(self) -> None:
+        from rich.console import Console
+
+        self.console = Console(stderr=True)
+        self._progress: Any = None
+        self._task: Any = None
+
+    def __enter__(self) -> _Bar:
+        if self.console.is_terminal:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._progress = Progress(
+                TextColumn("synthesize"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("best J {task.fields[best]}"),
+                TimeElapsedColumn(),
+                console=self.console,
+            )
+            self._progress.__enter__()
+        return self
+
+    def update(self, done: int, total: int, best: float) -> None:
+        if self._progress is None:
+            return
+        if self._task is None:
+            self._task = self._progress.add_task("starts", total=total, best="-")
+        self._progress.update(self._task, completed=done, best=f"{best:.4g}")
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(*exc)
+
+
+def main(
+    model: ModelOpt,
+    type_: TypeOpt,
+    out: OutOpt,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = None,
+    dask: DaskOpt = None,
+    yaml_out: YamlOutOpt = None,
+    overwrite: OverwriteOpt = False,
+    json_: JsonOpt = False,
+    debug: DebugOpt = False,
+) -> None:
+    """Gains minimising Eq. 18-19 from many feasible starts; writes every start and the chosen gains."""
+    with cli_errors(debug):
+        from orthosis_cli import artefacts
+        from orthosis_cli.api import load_model
+        from orthosis_cli.config import load
+        from orthosis_cli.control.synthesis import SynthesisConfig, synthesize, write_result, yaml_path_for
+        from orthosis_cli.parallel import make_executor
+
+        cfg = load(SynthesisConfig, config, overrides(set_))
+        yaml_p = yaml_out if yaml_out is not None else yaml_path_for(out)
+        artefacts.check_output(out, overwrite)
+        artefacts.check_output(yaml_p, overwrite)
+        m = load_model(model)
+        with make_executor(workers, dask) as ex, _Bar() as bar:
+            res = synthesize(m, type_, cfg, seed=seed, executor=ex, progress=bar.update)
+        out_p, yaml_p = write_result(res, out, yaml_p, [model, config], overwrite)
+        t = res.chosen.terms
+        typer.echo(
+            f"synthesize {type_}: {len(res.starts)} starts ({res.n_feasible} feasible) on {res.executor}, "
+            f"best J = {t.J:.4f} (start {res.chosen_index}, {'stable' if res.stable else 'UNSTABLE'}) "
+            f"in {res.wall_time_s:.1f} s",
+            err=True,
+        )
+        if json_:
+            summary = res.summary()
+            summary["out"] = str(out_p)
+            summary["yaml_out"] = str(yaml_p)
+            emit_json(summary)
+            return
+        typer.echo(f"J = {t.J:.4f}  (real {t.real_term:.4f}, imag {t.imag_term:.4f}, penalty {t.penalty:.4g})")
+        for name, v in res.gains_dict().items():
+            typer.echo(f"  {name} = {v}")
+        typer.echo(f"wrote {out_p} and {yaml_p}")
