@@ -403,3 +403,10 @@ def test_cli_model_without_ankle_parameters_is_a_clean_error(paper_dir: Path, tm
     assert len(lines) == 1 and "no_ankle.yaml" in lines[0] and "ankle_stiffness: missing required key" in lines[0]
     assert "Traceback" not in res.output  # type: ignore[attr-defined]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["no_ankle.yaml"]
+
+
+def test_cli_rejects_non_hdf5_out_before_any_work(paper_dir: Path, tmp_path: Path) -> None:
+    res = _run(["--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--out", str(tmp_path / "g.yaml")])
+    assert res.exit_code == 2, res.output  # type: ignore[attr-defined]
+    assert "--out must be an HDF5 file" in res.output  # type: ignore[attr-defined]
+    assert list(tmp_path.iterdir()) == []

@@ -85,20 +85,17 @@ def main(
 ) -> None:
     """Gains minimising Eq. 18-19 from many feasible starts; writes every start and the chosen gains."""
     with cli_errors(debug):
-        from orthosis_cli import artefacts
         from orthosis_cli.api import load_model
         from orthosis_cli.config import load
-        from orthosis_cli.control.synthesis import SynthesisConfig, synthesize, write_result, yaml_path_for
+        from orthosis_cli.control.synthesis import SynthesisConfig, resolve_outputs, synthesize, write_result
         from orthosis_cli.parallel import make_executor
 
         cfg = load(SynthesisConfig, config, overrides(set_))
-        yaml_p = yaml_out if yaml_out is not None else yaml_path_for(out)
-        artefacts.check_output(out, overwrite)
-        artefacts.check_output(yaml_p, overwrite)
+        out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
         m = load_model(model)
         with make_executor(workers, dask) as ex, _Bar() as bar:
             res = synthesize(m, type_, cfg, seed=seed, executor=ex, progress=bar.update)
-        out_p, yaml_p = write_result(res, out, yaml_p, [model, config], overwrite)
+        write_result(res, out_p, yaml_p, [model, config], overwrite)
         t = res.chosen.terms
         typer.echo(
             f"synthesize {type_}: {len(res.starts)} starts ({res.n_feasible} feasible) on {res.executor}, "

@@ -45,7 +45,7 @@ import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -57,7 +57,7 @@ from orthosis_cli.control.controllers import MBC_GAIN_NAMES, ControllerSpec, Lin
 from orthosis_cli.control.linearize import mbc_affine
 from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
 from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective_terms
-from orthosis_cli.errors import SynthesisError
+from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.model import Model
 
 Array = NDArray[Any]
@@ -443,7 +443,6 @@ class SynthesisResult:
     #: LQR only: the chosen weights
     Q: Array | None = None
     R: Array | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def chosen_start(self) -> StartResult:
@@ -588,6 +587,21 @@ def yaml_path_for(out: str | Path) -> Path:
     return Path(out).with_suffix(".yaml")
 
 
+def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: bool) -> tuple[Path, Path]:
+    """Check both outputs before any work: ``out`` is HDF5, the YAML copy differs from it, neither exists."""
+    from orthosis_cli import artefacts
+
+    out_p = Path(out)
+    if not artefacts.is_hdf5(out_p):
+        raise ConfigError(f"{out_p}: --out must be an HDF5 file (.h5); the YAML copy goes to --yaml-out")
+    yaml_p = Path(yaml_out) if yaml_out is not None else yaml_path_for(out_p)
+    if yaml_p.suffix.lower() not in artefacts.YAML_SUFFIXES:
+        raise ConfigError(f"{yaml_p}: --yaml-out must be a .yaml file")
+    artefacts.check_output(out_p, overwrite)
+    artefacts.check_output(yaml_p, overwrite)
+    return out_p, yaml_p
+
+
 def write_result(
     result: SynthesisResult,
     out: str | Path,
@@ -606,14 +620,7 @@ def write_result(
     from orthosis_cli.config import dump_yaml
     from orthosis_cli.control.controllers import CONTROLLER_KIND, spec_to_mapping
 
-    out_p = Path(out)
-    if not artefacts.is_hdf5(out_p):
-        raise SynthesisError(f"{out_p}: --out must be an HDF5 file (.h5); the YAML copy goes to --yaml-out")
-    yaml_p = Path(yaml_out) if yaml_out is not None else yaml_path_for(out_p)
-    if yaml_p.resolve() == out_p.resolve():
-        raise SynthesisError(f"{yaml_p}: --yaml-out must differ from --out")
-    artefacts.check_output(out_p, overwrite)
-    artefacts.check_output(yaml_p, overwrite)
+    out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
     cfg_yaml = dump_yaml(result.cfg)
     extra = {
         "seed": result.seed,
