@@ -19,6 +19,7 @@ from orthosis_cli.control.controllers import MBCGains, MomentumController, load_
 from orthosis_cli.control.linearize import mbc_affine
 from orthosis_cli.control.objective import GAIN_WEIGHT, STABILITY_WEIGHT, ObjectiveConfig, objective, objective_terms
 from orthosis_cli.control.synthesis import (
+    LQRProblem,
     MBCProblem,
     StartResult,
     SynthesisConfig,
@@ -410,3 +411,11 @@ def test_cli_rejects_non_hdf5_out_before_any_work(paper_dir: Path, tmp_path: Pat
     assert res.exit_code == 2, res.output  # type: ignore[attr-defined]
     assert "--out must be an HDF5 file" in res.output  # type: ignore[attr-defined]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_lqr_with_l_bfgs_b_ends_no_worse_than_its_start(model: Model) -> None:
+    cfg = small({}, starts=1, lqr={"method": "L-BFGS-B", "maxiter": 2})
+    res = synthesize(model, "lqr", cfg, seed=2)
+    problem = LQRProblem.build(model, "viscous", CFG)
+    start = res.starts[0]
+    assert start.feasible and start.J <= problem.evaluate(start.x0).terms.J
