@@ -334,7 +334,9 @@ def test_cli_writes_synthesis_artefact_and_yaml_that_analyze_accepts(paper_dir: 
         assert read_spec(path).mbc == MBCGains.from_array(gains)
         ana = runner.invoke(app, ["analyze", "--model", str(model_path), "--controller", str(path), "--json"])
         assert ana.exit_code == 0, ana.output
-        assert json.loads(ana.stdout)["J"]["J"] == pytest.approx(summary["J"]["J"], rel=1e-10)
+        # analyze builds A by another (equal) sum; optima sit near repeated eigenvalues, where a
+        # rounding-level change of A moves them by ~sqrt(eps), hence not 1e-12
+        assert json.loads(ana.stdout)["J"]["J"] == pytest.approx(summary["J"]["J"], rel=1e-6)
     doc = yaml.safe_load((tmp_path / "gains.yaml").read_text())
     assert doc["kind"] == "orthosis/controller" and doc["type"] == "mbc"
 
