@@ -18,6 +18,7 @@ from orthosis_cli.cli import (
     rig_serve,
     run_rig,
     simulate,
+    synthesize,
     viability,
 )
 from orthosis_cli.cli.options import GLOBAL
@@ -58,6 +59,7 @@ app.command("rig-serve")(rig_serve.main)
 app.command("simulate")(simulate.main)
 app.command("viability")(viability.main)
 app.command("merge")(merge.main)
+app.command("synthesize")(synthesize.main)
 
 
 def main() -> None:
