@@ -80,23 +80,29 @@ class ObjectiveTerms:
         }
 
 
+def _limit_penalty(values: ArrayLike, limit: float) -> float:
+    # plain floats: a 2x3 matrix is cheaper to walk in Python than through several numpy calls
+    total = 0.0
+    for v in np.asarray(values, dtype=float).ravel().tolist():
+        a = abs(v)
+        if a > limit:
+            total += 1.0 + a / limit
+    return GAIN_WEIGHT * total
+
+
 def gain_penalties(P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> tuple[float, float]:
-    aP = np.abs(np.asarray(P, dtype=float))
-    aD = np.abs(np.asarray(D, dtype=float))
-    over_p = aP > cfg.p_limit_nm_per_rad
-    over_d = aD > cfg.d_limit_nm_s_per_rad
-    pp = GAIN_WEIGHT * float(np.sum(np.where(over_p, 1.0 + aP / cfg.p_limit_nm_per_rad, 0.0)))
-    pd = GAIN_WEIGHT * float(np.sum(np.where(over_d, 1.0 + aD / cfg.d_limit_nm_s_per_rad, 0.0)))
-    return pp, pd
+    return _limit_penalty(P, cfg.p_limit_nm_per_rad), _limit_penalty(D, cfg.d_limit_nm_s_per_rad)
 
 
 def objective_terms(eigenvalues: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> ObjectiveTerms:
-    lam = np.asarray(eigenvalues, dtype=complex)
-    R = lam.real
-    I = lam.imag  # noqa: E741 - the paper's symbol
-    real_term = cfg.w_real * float(np.max(1.0 / np.maximum(np.abs(R), _MIN_ABS_REAL)))
-    imag_term = cfg.w_imag * float(np.sum(np.abs(I)))
-    stab = STABILITY_WEIGHT * float(np.sum(np.where(R > 0, 1.0 + R, 0.0)))
+    """The terms of J for closed-loop eigenvalues and controller Jacobians P, D (Eq. 18-19)."""
+    lam = np.asarray(eigenvalues, dtype=complex).ravel()
+    R = lam.real.tolist()
+    I = lam.imag.tolist()  # noqa: E741 - the paper's symbol
+    # max_k |1/R_k| = 1 / min_k |R_k|
+    real_term = cfg.w_real / max(min(abs(r) for r in R), _MIN_ABS_REAL)
+    imag_term = cfg.w_imag * sum(abs(i) for i in I)
+    stab = STABILITY_WEIGHT * sum(1.0 + r for r in R if r > 0)
     pp, pd = gain_penalties(P, D, cfg)
     J = real_term + imag_term + stab + pp + pd
     return ObjectiveTerms(J, real_term, imag_term, stab, pp, pd)
