@@ -41,6 +41,17 @@ reproduce: $(STAMP)
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml --json > $(OUT)/analyze_lqr.json
 	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --set friction_mode=paper --json \
 	  > $(OUT)/analyze_mbc_table7_mode.json
+	# gain synthesis by closed-loop pole placement (Sect. 3.1, 4.1), checked by analyze
+	$(ORTHOSIS) synthesize --model $(OUT)/model.h5 --type mbc --config configs/paper/synthesize_mbc.yaml --seed 0 \
+	  --out $(OUT)/synth_mbc.h5 --overwrite --json > $(OUT)/synth_mbc.json
+	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller $(OUT)/synth_mbc.yaml --json > $(OUT)/analyze_synth_mbc.json
+	$(ORTHOSIS) synthesize --model $(OUT)/model.h5 --type lqr --config configs/paper/synthesize_lqr.yaml --seed 0 \
+	  --out $(OUT)/synth_lqr.h5 --overwrite --json > $(OUT)/synth_lqr.json
+	$(ORTHOSIS) analyze --model $(OUT)/model.h5 --controller $(OUT)/synth_lqr.yaml --json > $(OUT)/analyze_synth_lqr.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller $(OUT)/synth_mbc.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_synth_mbc.h5 --overwrite --json > $(OUT)/sim_synth_mbc.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller $(OUT)/synth_lqr.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_synth_lqr.h5 --overwrite --json > $(OUT)/sim_synth_lqr.json
 	# crouch-to-stand in simulation (Sect. 4.1, Figs. 9-10) and the ZMP with the mass the paper's claim needs
 	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml --config configs/paper/simulate.yaml \
 	  --out $(OUT)/sim_mbc.h5 --plot $(OUT)/fig9_mbc.png --compare --overwrite --json > $(OUT)/sim_mbc.json

@@ -35,6 +35,19 @@ class Executor(Protocol):
     def __exit__(self, *exc: object) -> None: ...
 
 
+#: BLAS thread pools are pure overhead on the 6x6 and 12x12 matrices this tool solves, and they fight the
+#: worker processes for the cores (a Riccati solve was measured 20x slower with the default pool on a
+#: loaded 2-core machine).  Parallelism comes from processes, so BLAS runs single-threaded unless the
+#: user has asked otherwise.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_blas() -> None:
+    """Ask for one BLAS thread in this process (effective before numpy loads) and its children."""
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(var, "1")
+
+
 def default_workers() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -76,6 +89,7 @@ class LocalExecutor(_Base):
 
         self.workers = workers
         self.description = f"{workers} local processes"
+        single_threaded_blas()  # inherited by the spawned workers
         # spawn: workers never inherit locks or open HDF5 handles from the parent
         self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
 

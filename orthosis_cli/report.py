@@ -73,7 +73,7 @@ def section_identified(out: Path) -> list[str]:
 def section_analyze(out: Path) -> list[str]:
     lines = ["", "## Closed-loop linearisation (`orthosis analyze`)", ""]
     lines += ["| controller | friction mode | J | stable | eigenvalues |", "| --- | --- | --- | --- | --- |"]
-    for name in ("analyze_mbc", "analyze_mbc_table7_mode", "analyze_lqr"):
+    for name in ("analyze_mbc", "analyze_mbc_table7_mode", "analyze_lqr", "analyze_synth_mbc", "analyze_synth_lqr"):
         f = out / f"{name}.json"
         if not f.exists():
             continue
@@ -104,6 +104,8 @@ def section_simulation(out: Path) -> list[str]:
         ("MBC, full friction", "sim_mbc", "15.5 Nm", "2.7 s"),
         ("MBC, frictionless", "sim_mbc_frictionless", "", "2.7 s"),
         ("LQR, full friction", "sim_lqr", "21.3 Nm", "0.5 s"),
+        ("synthesized MBC, full friction", "sim_synth_mbc", "", ""),
+        ("synthesized LQR, full friction", "sim_synth_lqr", "", ""),
     ]
     lines = [
         "",

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from orthosis_cli.parallel import single_threaded_blas
 
-import pytest
+# as the CLI does: one BLAS thread (parallelism comes from processes); before numpy loads
+single_threaded_blas()
 
-from orthosis_cli.api import load_model
-from orthosis_cli.model import Model
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+from orthosis_cli.api import load_model  # noqa: E402
+from orthosis_cli.model import Model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "configs" / "paper"

@@ -65,6 +65,9 @@ app.command("synthesize")(synthesize.main)
 def main() -> None:
     import signal
 
+    from orthosis_cli.parallel import single_threaded_blas
+
+    single_threaded_blas()  # before numpy is imported by any command
     # behave like other Unix tools in a pipeline (`orthosis info f.h5 | head`): die quietly on a closed pipe
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
