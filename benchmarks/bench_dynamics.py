@@ -6,6 +6,10 @@ same states one at a time, and their ratio (medians of repeats).
 
 from __future__ import annotations
 
+from orthosis_cli.parallel import single_threaded_blas
+
+single_threaded_blas()  # as the CLI does, before numpy loads
+
 import statistics
 import time
 from pathlib import Path

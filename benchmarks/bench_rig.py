@@ -7,6 +7,10 @@ the deadline-miss rate of the real-time mode at the default rate, in-process.
 
 from __future__ import annotations
 
+from orthosis_cli.parallel import single_threaded_blas
+
+single_threaded_blas()  # as the CLI does, before numpy loads
+
 import statistics
 import tempfile
 import time

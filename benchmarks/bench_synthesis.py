@@ -14,6 +14,10 @@ Run:  .venv/bin/python benchmarks/bench_synthesis.py [--starts 100] [--workers 2
 
 from __future__ import annotations
 
+from orthosis_cli.parallel import single_threaded_blas
+
+single_threaded_blas()  # as the CLI does, before numpy loads
+
 import argparse
 import statistics
 import time

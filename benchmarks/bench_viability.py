@@ -21,6 +21,10 @@ medians of repeats; the machine's other load is not controlled.
 
 from __future__ import annotations
 
+from orthosis_cli.parallel import single_threaded_blas
+
+single_threaded_blas()  # as the CLI does, before numpy loads
+
 import argparse
 import os
 import statistics
