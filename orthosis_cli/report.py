@@ -40,7 +40,13 @@ def section_model(out: Path) -> list[str]:
         f"stiffness there {m.ankle.upright_stiffness:.2f} Nm/rad",
     ]
     r2, r3 = nullspace_ratios(m)
-    lines += ["", f"Appendix 1 null-space ratios: qd2/qd1 = {r2:.4f}, qd3/qd1 = {r3:.4f} (paper -2.3243, 1.7993)"]
+    lines += ["", f"Appendix 1 null-space ratios, assembled model: qd2/qd1 = {r2:.4f}, qd3/qd1 = {r3:.4f}"]
+    table6 = Path("configs/paper/model.yaml")
+    if table6.exists():
+        t2, t3 = nullspace_ratios(load_model(table6))
+        lines.append(
+            f"and from Table 6 as printed (configs/paper/model.yaml): {t2:.4f}, {t3:.4f} (paper -2.3243, 1.7993)"
+        )
     return lines
 
 
