@@ -75,9 +75,15 @@ reproduce: $(STAMP)
 	$(BIN)/python -m orthosis_cli.report $(OUT) > $(OUT)/REPORT.md
 	@echo "wrote $(OUT)/REPORT.md"
 
-# Regenerate the shipped identification datasets (synthetic; see datasets/README.md).
+# Regenerate the shipped identification datasets (synthetic: recorded on the virtual rig, seed 6;
+# chatter and extra friction off, accelerometer calibrated; see datasets/README.md).
 datasets: $(STAMP)
-	$(BIN)/python -m orthosis_cli.identify.synthetic --model configs/paper/model.yaml --out-dir datasets --overwrite
+	for e in ankle-load shank-release thigh-torso-excitation; do \
+	  $(ORTHOSIS) run-rig --model configs/paper/model.yaml --config configs/rig/rig.yaml --truth configs/rig/truth.yaml \
+	    -e $$e --seed 6 --set truth.chatter.enabled=false --set truth.extra_friction.enabled=false \
+	    --set 'truth.sensors.accel_bias_m_per_s2=[0.0,0.0]' --set trace=none \
+	    --out datasets/$$(echo $$e | tr - _).h5 --overwrite || exit 1; \
+	done
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done

@@ -1,8 +1,9 @@
-"""Identified parameters recovered from the shipped synthetic datasets (Sect. 2.3-2.5).
+"""Identified parameters recovered from the shipped datasets, recorded on the virtual rig (Sect. 2.3-2.5).
 
 Tolerances (issue 6): ankle stiffnesses 5 %, ankle angles 0.005 rad, Phi entries 5 %,
-friction and bias terms 20 %.  The truth is configs/paper/model.yaml (the generator's
-truth), mapped to Tables 3-5 by :mod:`orthosis_cli.identify.synthetic`.
+friction and bias terms 20 %.  The truth is configs/rig/truth.yaml (whose model is
+configs/paper/model.yaml) as the identification datasets are recorded, mapped to
+Tables 3-5 by :mod:`orthosis_cli.rig.identification`.
 """
 
 from __future__ import annotations
@@ -15,14 +16,17 @@ import numpy as np
 import pytest
 
 from orthosis_cli.config import load
-from orthosis_cli.identify import ankle, shank, synthetic, thigh_torso
-from orthosis_cli.identify.data import read_ankle, read_shank, read_thigh_torso
+from orthosis_cli.identify import ankle, shank, thigh_torso
+from orthosis_cli.identify.data import AnkleData, ThighTorsoData, read_ankle, read_shank, read_thigh_torso
 from orthosis_cli.model import Model
 from orthosis_cli.model.params import AnkleStiffness
+from orthosis_cli.rig import identification as rid
+from orthosis_cli.rig.config import AnkleLoadConfig, RigConfig, Truth
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "datasets"
 CFG = ROOT / "configs" / "identify"
+TRUTH = rid.identification_truth(load(Truth, ROOT / "configs" / "rig" / "truth.yaml"))
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +38,7 @@ def ankle_result() -> ankle.AnkleResult:
 def test_ankle_stiffnesses_within_5_percent_and_angles_within_5_mrad(
     ankle_result: ankle.AnkleResult, model: Model
 ) -> None:
-    truth = synthetic.truth_ankle(model)
+    truth = rid.truth_ankle(model, TRUTH)
     p = ankle_result.params
     for name in ("k_p_nm_per_rad", "k_d_nm_per_rad"):
         assert getattr(p, name) == pytest.approx(getattr(truth, name), rel=0.05), name
@@ -53,16 +57,18 @@ def test_ankle_rms_and_standard_errors_are_reported(ankle_result: ankle.AnkleRes
 
 
 def test_ankle_fit_starts_from_the_data_not_the_paper(model: Model) -> None:
-    """A foot far from Table 3 is recovered too: the initial guess comes from the data."""
+    """A foot far from Table 3 is recovered too: the initial guess comes from the data (recorded on the rig)."""
     other = AnkleStiffness(
         k_p_nm_per_rad=35.0, k_d_nm_per_rad=160.0, theta_p_rad=0.02, theta_d_rad=-0.03, theta_0_rad=0.0,
         beta_rad=0.02,
     )  # fmt: skip
     m = Model(dataclasses.replace(model.params, ankle_stiffness=other))
-    d = synthetic.ankle_load(m, synthetic.AnkleExperiment(max_dorsi_nm=15.0, max_plantar_nm=8.0), seed=11)
-    from orthosis_cli.identify.data import AnkleData
-
-    res = ankle.identify(AnkleData(d["moment_nm"], d["angle_rad"], d["direction"], "synthetic"))
+    base = RigConfig()
+    load_cfg = AnkleLoadConfig(max_moment_nm=15.0, steps=8, ramp_s=0.2, hold_s=0.3, average_s=0.15)
+    cfg = dataclasses.replace(base, experiments=dataclasses.replace(base.experiments, ankle_load=load_cfg))
+    data = rid.record(m, "ankle-load", cfg, Truth(ideal=True))
+    assert isinstance(data, AnkleData)
+    res = ankle.identify(data)
     assert res.params.k_p_nm_per_rad == pytest.approx(35.0, rel=0.05)
     assert res.params.k_d_nm_per_rad == pytest.approx(160.0, rel=0.05)
     for name in ("theta_p_rad", "theta_d_rad", "theta_0_rad", "beta_rad"):
@@ -78,7 +84,7 @@ def tt_result() -> thigh_torso.ThighTorsoResult:
 def test_thigh_torso_phi_within_5_percent_and_friction_within_20_percent(
     tt_result: thigh_torso.ThighTorsoResult, model: Model
 ) -> None:
-    truth = synthetic.truth_thigh_torso(model)
+    truth = rid.truth_thigh_torso(model, TRUTH)
     for i, name in enumerate(thigh_torso.NAMES):
         tol = 0.05 if i < 4 else 0.20
         assert getattr(tt_result.params, name) == pytest.approx(getattr(truth, name), rel=tol), name
@@ -92,19 +98,15 @@ def test_thigh_torso_reports_rms_per_joint_and_condition_number(tt_result: thigh
     assert math.isfinite(tt_result.condition_number)
 
 
-def test_paper_smoothing_p_099_biases_knee_viscous_friction_at_200_hz(model: Model) -> None:
-    """Why the shipped config uses p = 0.9999: p = 0.99 at 200 Hz (cutoff ~1.9 Hz) biases d_k on clean data."""
-    exp = dataclasses.replace(synthetic.ThighTorsoExperiment(), periods=1)
-    motion = synthetic.thigh_torso_motion(model, exp)
-    d = synthetic.thigh_torso_measure(model, exp, motion, seed=1, noise_scale=0.0)
-    from orthosis_cli.identify.data import ThighTorsoData
-
-    data = ThighTorsoData(d["t_s"], d["q_rad"], d["u_nm"], "synthetic")
-    truth = synthetic.truth_thigh_torso(model).knee_viscous_nm_s_per_rad
+def test_paper_smoothing_p_099_biases_knee_viscous_friction_at_500_hz(model: Model) -> None:
+    """Why the shipped config uses p = 0.9999: p = 0.99 at the rig's 500 Hz (cutoff ~2.4 Hz) biases d_k."""
+    data = read_thigh_torso(DATA / "thigh_torso_excitation.h5")
+    assert isinstance(data, ThighTorsoData)
+    truth = rid.truth_thigh_torso(model, TRUTH).knee_viscous_nm_s_per_rad
     paper = thigh_torso.identify(data, thigh_torso.ThighTorsoIdentConfig(smoothing_p=0.99))
     shipped = thigh_torso.identify(data, thigh_torso.ThighTorsoIdentConfig(smoothing_p=0.9999))
     assert abs(paper.params.knee_viscous_nm_s_per_rad / truth - 1) > 0.3
-    assert abs(shipped.params.knee_viscous_nm_s_per_rad / truth - 1) < 0.05
+    assert abs(shipped.params.knee_viscous_nm_s_per_rad / truth - 1) < 0.2
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +118,7 @@ def shank_result(ankle_result: ankle.AnkleResult) -> shank.ShankResult:
 def test_shank_inertia_within_5_percent_and_damping_within_20_percent(
     shank_result: shank.ShankResult, model: Model
 ) -> None:
-    truth = synthetic.truth_shank(model)
+    truth = rid.truth_shank(model, TRUTH)
     p = shank_result.params
     assert p.inertia_kg_m2 == pytest.approx(truth.inertia_kg_m2, rel=0.05)
     assert p.plantar_damping_nm_s_per_rad == pytest.approx(truth.plantar_damping_nm_s_per_rad, rel=0.20)
@@ -143,17 +145,17 @@ def test_shank_mass_moment_is_not_identifiable_from_release_data(ankle_result: a
     """Estimated freely (Eq. 9 as printed), m1 x1 = 0.004 kg m is swamped: its gravity torque is < 2 mNm."""
     cfg = dataclasses.replace(load(shank.ShankIdentConfig, CFG / "shank.yaml"), mass_moment_kg_m=None)
     res = shank.identify(read_shank(DATA / "shank_release.h5"), ankle_result.params, cfg)
-    truth = synthetic.truth_shank(model).mass_moment_kg_m
+    truth = rid.truth_shank(model, TRUTH).mass_moment_kg_m
     assert abs(res.params.mass_moment_kg_m - truth) > 10 * truth
 
 
 def test_trimming_the_release_disturbance_matters_for_the_damping(
     ankle_result: ankle.AnkleResult, model: Model
 ) -> None:
-    """The generator pushes the shank for 25 ms after each cut; keeping those samples biases d_ap, d_ad."""
+    """The rig's experimenter pushes the shank for 25 ms after each cut; keeping those samples biases d_ap, d_ad."""
     cfg = load(shank.ShankIdentConfig, CFG / "shank.yaml")
     data = read_shank(DATA / "shank_release.h5")
-    truth = synthetic.truth_shank(model)
+    truth = rid.truth_shank(model, TRUTH)
     trimmed = shank.identify(data, ankle_result.params, cfg)
     untrimmed = shank.identify(data, ankle_result.params, dataclasses.replace(cfg, trim_after_release_s=0.0))
 
@@ -174,6 +176,6 @@ def test_ankle_fit_without_the_transition_points_still_converges(model: Model) -
     d = read_ankle(DATA / "ankle_load.h5")
     keep = np.abs(d.moment) >= 4.0
     res = ankle.identify(AnkleData(d.moment[keep], d.angle[keep], d.direction[keep], "far points only"))
-    truth = synthetic.truth_ankle(model)
+    truth = rid.truth_ankle(model, TRUTH)
     assert res.params.k_p_nm_per_rad == pytest.approx(truth.k_p_nm_per_rad, rel=0.05)
     assert abs(res.params.theta_0_rad - truth.theta_0_rad) < 0.005

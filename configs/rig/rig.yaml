@@ -60,10 +60,10 @@ experiments:
     initial_deg: [4.0, -23.6, 54.0]   # Sect. 4.1's balanced crouch, from upright
     duration_s: 3.0
   ankle_load:                         # Sect. 2.3
-    max_moment_nm: 8.0
-    steps: 8
-    ramp_s: 0.5
-    hold_s: 0.7
+    max_moment_nm: 10.0
+    steps: 80                         # levels per direction: 0.125 Nm steps, 161 points (k_d needs many)
+    ramp_s: 0.2
+    hold_s: 0.4
     average_s: 0.2
   shank_release:                      # Sect. 2.4
     moment_nm: 4.0
@@ -71,6 +71,8 @@ experiments:
     hold_s: 1.0
     pre_release_s: 0.1
     record_s: 1.5
+    disturbance_nm: 0.5               # the hand at the cut: a 25 ms half-sine push
+    disturbance_s: 0.025
   thigh_torso_excitation:             # Sect. 2.5
     knee_amplitude_nm: 6.0
     hip_amplitude_nm: 2.5

@@ -27,6 +27,20 @@ sensors:
   # values add the shank's linear acceleration to the tilt (a real error source).
   imu_offset_m: 0.0
 
+# Lab instruments of the identification fixtures: recorded with the datasets, never
+# on the bus; their noise gives fit residuals of the order of the paper's (RMS 0.13 Nm
+# for the ankle, 0.291 / 0.262 Nm for knee / hip).
+instruments:
+  enabled: true
+  load_cell_noise_nm: 0.12       # ankle-load: uncertainty of each applied moment (one draw per point)
+  torque_noise_nm: [0.28, 0.25]  # thigh-torso: recorded [knee, hip] torque, white per sample
+
+# The identification datasets (make datasets) are recorded with chatter and the extra
+# friction off and a calibrated accelerometer: --set truth.chatter.enabled=false
+# --set truth.extra_friction.enabled=false --set truth.sensors.accel_bias_m_per_s2=[0.0,0.0].
+# The paper added the friction after identification (Sect. 5) and the chatter appeared
+# under closed-loop control; an accelerometer bias tilts every IMU angle by a constant
+# (0.003 rad here) that Eq. 8 cannot tell from its angles theta_p, theta_d, theta_0.
 chatter:                         # Sect. 5: ~43 Hz motor chatter at low speed
   enabled: true
   frequency_hz: 43.0

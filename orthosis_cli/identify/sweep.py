@@ -1,12 +1,19 @@
 """Noise sweep: how the identified parameters degrade as the sensor noise grows.
 
-Each experiment is simulated once; its measurement is then repeated with every
-noise level of the generator multiplied by ``scale`` and a few seeds, and the three
-identifications are run with the shipped configs (the shank on the ankle identified
-from the same noise level).  The result is the relative error of every estimate
-against the truth (absolute error in rad for the ankle angles).
+The three identification experiments are recorded on the virtual rig
+(:func:`orthosis_cli.rig.identification.record`, the ``run-rig`` code path) with
+the identification truth and every random noise level of the sensors and
+instruments multiplied by ``scale`` (:func:`~orthosis_cli.rig.identification.scale_noise`),
+for a few seeds.  The three identifications are run with the shipped configs
+(the shank on the ankle identified at the same noise level).  The result is the
+error of every estimate against the rig's truth: relative, absolute in rad for
+the ankle angles.
 
-``python -m orthosis_cli.identify.sweep --model configs/paper/model.yaml`` prints the table.
+The same seed draws the same standard normal numbers at every scale, so along
+one seed the noise is scaled, not re-drawn.
+
+``python -m orthosis_cli.identify.sweep --model configs/paper/model.yaml`` prints the table
+(the experiments of ``configs/rig/rig.yaml``, shortened by ``--short``).
 """
 
 from __future__ import annotations
@@ -18,9 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from orthosis_cli.identify import ankle, shank, synthetic, thigh_torso
-from orthosis_cli.identify.data import AnkleData, ShankData, ShankTrial, ThighTorsoData
+from orthosis_cli.identify import ankle, shank, thigh_torso
+from orthosis_cli.identify.data import AnkleData, ShankData, ThighTorsoData
 from orthosis_cli.model import Model
+from orthosis_cli.rig import identification as rid
+from orthosis_cli.rig.config import AnkleLoadConfig, RigConfig, ShankReleaseConfig, ThighTorsoConfig, Truth
 
 ANGLE_NAMES = ("theta_p_rad", "theta_d_rad", "theta_0_rad", "beta_rad")
 
@@ -38,44 +47,66 @@ def _err(name: str, est: float, truth: float) -> float:
     return abs(est - truth) if name in ANGLE_NAMES else abs(est / truth - 1)
 
 
+def short_experiments(cfg: RigConfig) -> RigConfig:
+    """Shortened identification experiments (a few seconds each on the rig), for tests and quick sweeps.
+
+    The thigh-torso excitation keeps about the paper's frequencies (0.375 and
+    0.25 Hz: 3 and 2 cycles in one 8 s period; faster ones near the hanging
+    pendulum's modes trip the speed guard); the ankle has 12 load levels per direction.
+    """
+    ex = cfg.experiments
+    return dataclasses.replace(
+        cfg,
+        experiments=dataclasses.replace(
+            ex,
+            ankle_load=AnkleLoadConfig(max_moment_nm=8.0, steps=12, ramp_s=0.1, hold_s=0.2, average_s=0.1),
+            shank_release=dataclasses.replace(ShankReleaseConfig(), ramp_s=0.2, hold_s=0.3, record_s=0.8),
+            thigh_torso_excitation=dataclasses.replace(
+                ThighTorsoConfig(), period_s=8.0, periods=1, knee_cycles=3, hip_cycles=2
+            ),
+        ),
+    )
+
+
 def run(
     model: Model,
     scales: Sequence[float],
     seeds: Sequence[int],
     *,
+    cfg: RigConfig,
+    truth: Truth,
     configs: tuple[ankle.AnkleIdentConfig, shank.ShankIdentConfig, thigh_torso.ThighTorsoIdentConfig] | None = None,
-    experiments: synthetic.SyntheticConfig = synthetic.SyntheticConfig(),
 ) -> list[SweepRow]:
+    """Record and identify at every (scale, seed); ``truth`` is made the identification truth first."""
+    truth = rid.identification_truth(truth)
     a_cfg, s_cfg, t_cfg = configs or (
         ankle.AnkleIdentConfig(),
-        shank.ShankIdentConfig(mass_moment_kg_m=synthetic.truth_shank(model).mass_moment_kg_m),
+        shank.ShankIdentConfig(mass_moment_kg_m=truth.fixture.shank_mass_moment_kg_m),
         thigh_torso.ThighTorsoIdentConfig(smoothing_p=0.9999),
     )
-    t_ank, t_sh, t_tt = synthetic.truth_ankle(model), synthetic.truth_shank(model), synthetic.truth_thigh_torso(model)
-    sh_motion = synthetic.shank_motion(model, experiments.shank)
-    tt_motion = synthetic.thigh_torso_motion(model, experiments.thigh_torso)
+    t_ank = rid.truth_ankle(model, truth)
+    t_sh = rid.truth_shank(model, truth)
+    t_tt = rid.truth_thigh_torso(model, truth)
     rows = []
     for scale in scales:
+        tr = rid.scale_noise(truth, scale)
         for seed in seeds:
+            c = dataclasses.replace(cfg, seed=seed)
             errors: dict[str, float] = {}
             rms: dict[str, float] = {}
-            d = synthetic.ankle_load(model, experiments.ankle, seed, scale)
-            a = ankle.identify(AnkleData(d["moment_nm"], d["angle_rad"], d["direction"], "sweep"), a_cfg).params
+            ad = rid.record(model, "ankle-load", c, tr)
+            assert isinstance(ad, AnkleData)
+            a = ankle.identify(ad, a_cfg).params
             errors.update({n: _err(n, getattr(a, n), getattr(t_ank, n)) for n in ankle.NAMES})
             rms["ankle"] = float(a.rms_nm or 0.0)
-            trials = synthetic.shank_measure(experiments.shank, sh_motion, seed, scale)
-            sd = ShankData(
-                tuple(
-                    ShankTrial(str(i), tr["t_s"], tr["angle_rad"], tr["release_time_s"], tr["direction"])
-                    for i, tr in enumerate(trials)
-                ),
-                "sweep",
-            )
+            sd = rid.record(model, "shank-release", c, tr)
+            assert isinstance(sd, ShankData)
             s = shank.identify(sd, a, s_cfg).params
             errors.update({n: _err(n, getattr(s, n), getattr(t_sh, n)) for n in shank.NAMES[1:]})
             rms["shank"] = float(s.rms_nm or 0.0)
-            m = synthetic.thigh_torso_measure(model, experiments.thigh_torso, tt_motion, seed, scale)
-            tt = thigh_torso.identify(ThighTorsoData(m["t_s"], m["q_rad"], m["u_nm"], "sweep"), t_cfg).params
+            td = rid.record(model, "thigh-torso-excitation", c, tr)
+            assert isinstance(td, ThighTorsoData)
+            tt = thigh_torso.identify(td, t_cfg).params
             errors.update({n: _err(n, getattr(tt, n), getattr(t_tt, n)) for n in thigh_torso.NAMES})
             rms["knee"], rms["hip"] = (float(v) for v in (tt.rms_nm or [0.0, 0.0]))
             rows.append(SweepRow(scale=scale, seed=seed, errors=errors, rms=rms))
@@ -109,17 +140,22 @@ def format_table(rows: Sequence[SweepRow]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from orthosis_cli.api import load_model
+    from orthosis_cli.config import load
 
     ap = argparse.ArgumentParser(prog="python -m orthosis_cli.identify.sweep", description=__doc__.split("\n")[0])
     ap.add_argument("--model", required=True, type=Path)
+    ap.add_argument("--config", type=Path, default=None, help="rig config (default: built-in = configs/rig/rig.yaml)")
+    ap.add_argument("--truth", type=Path, default=None, help="rig truth (default: built-in = configs/rig/truth.yaml)")
     ap.add_argument("--scales", type=float, nargs="+", default=[0.25, 0.5, 1.0, 2.0, 4.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    ap.add_argument("--periods", type=int, default=4, help="thigh-torso excitation periods of 30 s")
+    ap.add_argument("--short", action="store_true", help="shortened experiments (short_experiments)")
     args = ap.parse_args(argv)
     model = load_model(args.model)
-    exps = synthetic.SyntheticConfig()
-    exps = dataclasses.replace(exps, thigh_torso=dataclasses.replace(exps.thigh_torso, periods=args.periods))
-    print(format_table(run(model, args.scales, args.seeds, experiments=exps)))
+    cfg = load(RigConfig, args.config, [])
+    truth = load(Truth, args.truth, [], ignore=("kind", "schema_version"))
+    if args.short:
+        cfg = short_experiments(cfg)
+    print(format_table(run(model, args.scales, args.seeds, cfg=cfg, truth=truth)))
     return 0
 
 

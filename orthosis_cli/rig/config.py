@@ -61,6 +61,27 @@ class SensorTruth:
 
 
 @dataclass(frozen=True)
+class InstrumentTruth:
+    """The identification fixtures' lab instruments, recorded with the datasets (not on the bus).
+
+    * ``load_cell_noise_nm``: uncertainty of each applied bench moment of the
+      ankle-load experiment (load cell and lever arm), one draw per load point:
+      the recorded moment differs from the one the foot felt.
+    * ``torque_noise_nm``: white noise of the torque recorded with the
+      thigh-torso excitation [knee, hip] (the motor-current measurement), per sample.
+    """
+
+    enabled: bool = True
+    load_cell_noise_nm: float = 0.12
+    torque_noise_nm: tuple[float, float] = (0.28, 0.25)
+
+    def __post_init__(self) -> None:
+        non_negative(self.load_cell_noise_nm, "load_cell_noise_nm")
+        for v in self.torque_noise_nm:
+            non_negative(v, "torque_noise_nm")
+
+
+@dataclass(frozen=True)
 class ChatterTruth:
     """Motor chatter near 43 Hz (Sect. 5): a torque oscillation when a loaded motor turns slowly."""
 
@@ -140,6 +161,7 @@ class Truth:
     ideal: bool = False
     legs: LegsTruth = field(default_factory=LegsTruth)
     sensors: SensorTruth = field(default_factory=SensorTruth)
+    instruments: InstrumentTruth = field(default_factory=InstrumentTruth)
     chatter: ChatterTruth = field(default_factory=ChatterTruth)
     extra_friction: ExtraFriction = field(default_factory=ExtraFriction)
     motor: MotorTruth = field(default_factory=MotorTruth)
@@ -153,6 +175,7 @@ class Truth:
         return replace(
             self,
             sensors=replace(self.sensors, enabled=False),
+            instruments=replace(self.instruments, enabled=False),
             chatter=replace(self.chatter, enabled=False),
             extra_friction=replace(self.extra_friction, enabled=False),
             motor=replace(self.motor, speed_limit=False),
@@ -243,12 +266,16 @@ class CrouchConfig:
 
 @dataclass(frozen=True)
 class AnkleLoadConfig:
-    """Sect. 2.3: incremental known moments in both directions, settled IMU angle at each."""
+    """Sect. 2.3: incremental known moments in both directions, settled IMU angle at each.
 
-    max_moment_nm: float = 8.0
-    steps: int = 8
-    ramp_s: float = 0.5
-    hold_s: float = 0.7
+    ``steps`` levels per direction up to ``max_moment_nm``: the fit of k_d needs many
+    points at the shipped load-cell noise (0.125 Nm steps, 161 points).
+    """
+
+    max_moment_nm: float = 10.0
+    steps: int = 80
+    ramp_s: float = 0.2
+    hold_s: float = 0.4
     average_s: float = 0.2
 
     def __post_init__(self) -> None:
@@ -262,16 +289,25 @@ class AnkleLoadConfig:
 
 @dataclass(frozen=True)
 class ShankReleaseConfig:
-    """Sect. 2.4: a cable load sets an initial angle in each direction and is cut."""
+    """Sect. 2.4: a cable load sets an initial angle in each direction and is cut.
+
+    Right after the cut the experimenter's hand still touches the shank: a
+    half-sine bench moment of ``disturbance_nm`` (in the release direction) for
+    ``disturbance_s`` (the reason the paper trims the samples after release).
+    """
 
     moment_nm: float = 4.0
     ramp_s: float = 0.5
     hold_s: float = 1.0
     pre_release_s: float = 0.1
     record_s: float = 1.5
+    disturbance_nm: float = 0.5
+    disturbance_s: float = 0.025
 
     def __post_init__(self) -> None:
         positive(self.moment_nm, "moment_nm")
+        non_negative(self.disturbance_nm, "disturbance_nm")
+        positive(self.disturbance_s, "disturbance_s")
         positive(self.ramp_s, "ramp_s")
         positive(self.hold_s, "hold_s")
         non_negative(self.pre_release_s, "pre_release_s")

@@ -6,14 +6,17 @@ r"""The rig's experiments, each a host-side script over the bus.
 * ``ankle-load`` (Sect. 2.3): the foot-shank fixture; the bench applies known
   ankle moments, ramped to each of ``steps`` levels up to ``max_moment_nm`` in
   the dorsiflexion and then the plantarflexion direction; the settled IMU angle
-  (mean of the last ``average_s`` of each hold) is recorded with each load.
+  (mean of the last ``average_s`` of each hold) is recorded with each load as the
+  bench's load cell reads it (:class:`~orthosis_cli.rig.sensors.Instruments`).
 * ``shank-release`` (Sect. 2.4): the same fixture; a cable load of
   ``moment_nm`` sets an initial angle in each direction and is cut; the free
-  response is recorded (``pre_release_s`` before the cut, ``record_s`` after).
+  response is recorded (``pre_release_s`` before the cut, ``record_s`` after);
+  the experimenter's hand pushes briefly after the cut (``disturbance_nm``).
 * ``thigh-torso-excitation`` (Sect. 2.5): the upside-down fixture, shank
   grounded; open-loop torques :math:`u_2 = A_k\sin(2\pi n_k t/T)`,
   :math:`u_3 = -A_h\sin(2\pi n_h t/T)` (11 and 10 cycles in T = 30 s, 6.0 and
-  2.5 Nm, out of phase at the start, in phase mid-period), four periods.
+  2.5 Nm, out of phase at the start, in phase mid-period), four periods; the
+  recorded torque is the measured one (command + the instruments' noise).
 
 The IMU angle of the foot-shank experiments is expressed in the foot frame of
 Eq. 8: :math:`\theta = (\hat q_1 - \pi/2) + \theta^*`, with :math:`\theta^*` the
@@ -35,6 +38,7 @@ from orthosis_cli.model import Model
 from orthosis_cli.rig.fixtures import FixtureName
 from orthosis_cli.rig.host import Estimate, Host, Observation
 from orthosis_cli.rig.protocol import Command, State
+from orthosis_cli.rig.sensors import Instruments
 
 Array = NDArray[Any]
 
@@ -132,7 +136,9 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
     return log
 
 
-def ankle_load(host: Host, model: Model, cfg: Any, sink: Any = None) -> dict[str, Array]:
+def ankle_load(
+    host: Host, model: Model, cfg: Any, sink: Any = None, instruments: Instruments | None = None
+) -> dict[str, Array]:
     """Known moments in both directions; settled IMU angle (foot frame) at each."""
     host.bring_up()
     dt = host.dt
@@ -161,13 +167,16 @@ def ankle_load(host: Host, model: Model, cfg: Any, sink: Any = None) -> dict[str
         current = target
         return float(np.mean(samples))
 
-    moments.append(0.0)
+    def read(m: float) -> float:
+        return m if instruments is None else instruments.moment(m)
+
+    moments.append(read(0.0))
     angles.append(run_to(0.0) - math.pi / 2 + theta_star)
     dirs.append(1)
     for direction in (1, -1):
         for m in levels:
             q1 = run_to(direction * m)
-            moments.append(direction * m)
+            moments.append(read(direction * m))
             angles.append(q1 - math.pi / 2 + theta_star)
             dirs.append(direction)
         run_to(0.0)
@@ -199,7 +208,11 @@ def shank_release(host: Host, model: Model, cfg: Any, sink: Any = None) -> list[
             elif k < n_ramp + n_hold:
                 m = target
             else:
-                m = 0.0  # the cable is cut
+                # the cable is cut; the hand follows the shank for a moment
+                tc = (k - n_ramp - n_hold) * dt
+                m = 0.0
+                if tc < cfg.disturbance_s:
+                    m = -direction * cfg.disturbance_nm * math.sin(math.pi * tc / cfg.disturbance_s)
             host.send_bench(m)
             obs = host.wait()
             est = host.estimate(obs, est)
@@ -228,7 +241,9 @@ def excitation(t: Array | float, cfg: Any) -> Array:
     return np.stack([uk, uh], axis=-1)
 
 
-def thigh_torso_excitation(host: Host, shank_angle: float, cfg: Any, sink: Any = None) -> dict[str, Array]:
+def thigh_torso_excitation(
+    host: Host, shank_angle: float, cfg: Any, sink: Any = None, instruments: Instruments | None = None
+) -> dict[str, Array]:
     """Open-loop excitation of the upside-down double pendulum; angles in Eq. 10's frame."""
     obs = host.bring_up()
     dt = host.dt
@@ -244,7 +259,7 @@ def thigh_torso_excitation(host: Host, shank_angle: float, cfg: Any, sink: Any =
         ts.append(t)
         qs.append([shank_angle + est.q[0, 1], est.q[0, 2]])
         u = excitation(t, cfg)
-        us.append(u)
+        us.append(u if instruments is None else instruments.torque(u))
         if sink is not None:
             sink(_row(host, t, obs, est, np.tile(u, (2, 1)), np.zeros((2, 2), bool), 0.0))
         if k == n:

@@ -23,6 +23,7 @@ from orthosis_cli.rig.config import RigConfig, Truth
 from orthosis_cli.rig.device import Device
 from orthosis_cli.rig.host import Host
 from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
+from orthosis_cli.rig.sensors import Instruments
 from orthosis_cli.rig.transports import Transport, open_bus
 from orthosis_cli.sim.metrics import trajectory_metrics
 
@@ -120,16 +121,20 @@ def run_rig(
         if progress:
             progress(f"run-rig: {spec.experiment} over {spec.transport} ({cfg.timing}, {cfg.control_rate_hz:g} Hz)")
         result: Any
+        # the lab instruments of the identification fixtures: their own stream of the seed
+        instruments = Instruments(truth.effective().instruments, np.random.default_rng(cfg.seed + 3))
         if spec.experiment == "crouch-to-stand":
             assert controller is not None
             result = ex.crouch_to_stand(host, controller, cfg.experiments.crouch_to_stand.duration_s, host_sink)
         elif spec.experiment == "ankle-load":
-            result = ex.ankle_load(host, model, cfg.experiments.ankle_load)
+            result = ex.ankle_load(host, model, cfg.experiments.ankle_load, instruments=instruments)
         elif spec.experiment == "shank-release":
             result = ex.shank_release(host, model, cfg.experiments.shank_release)
         else:
             shank = math.radians(truth.fixture.upside_down_shank_angle_deg)
-            result = ex.thigh_torso_excitation(host, shank, cfg.experiments.thigh_torso_excitation)
+            result = ex.thigh_torso_excitation(
+                host, shank, cfg.experiments.thigh_torso_excitation, instruments=instruments
+            )
         stop.set()
         if thread is not None:
             thread.join(timeout=2.0)
@@ -221,18 +226,19 @@ def _write_dataset(
         truth_yaml=dump_yaml(truth),
         seed=cfg.seed,
     )
+    # gzip keeps the shipped datasets small (datasets/); shuffle helps on float64
+    comp: dict[str, Any] = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
     with artefacts.write_h5(out, prov, overwrite) as fh:
         if experiment == "ankle-load":
             for key in ("moment_nm", "angle_rad", "direction"):
-                fh[key] = result[key]
+                fh.create_dataset(key, data=result[key], **comp)
         elif experiment == "shank-release":
             for k, trial in enumerate(result):
                 g = fh.create_group(f"trials/{k}")
-                g["t_s"] = trial["t_s"]
-                g["angle_rad"] = trial["angle_rad"]
+                g.create_dataset("t_s", data=trial["t_s"], **comp)
+                g.create_dataset("angle_rad", data=trial["angle_rad"], **comp)
                 g.attrs["release_time_s"] = float(trial["release_time_s"])
                 g.attrs["direction"] = int(trial["direction"])
         else:
-            fh["t_s"] = result["t_s"]
-            fh["q_rad"] = result["q_rad"]
-            fh["u_nm"] = result["u_nm"]
+            for key in ("t_s", "q_rad", "u_nm"):
+                fh.create_dataset(key, data=result[key], **comp)

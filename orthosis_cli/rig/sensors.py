@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.rig.config import SensorTruth
+from orthosis_cli.rig.config import InstrumentTruth, SensorTruth
 
 Array = NDArray[Any]
 
@@ -78,6 +78,31 @@ class Sensors:
             fx += c.accel_bias_m_per_s2[0] + c.accel_noise_m_per_s2 * n[1]
             fy += c.accel_bias_m_per_s2[1] + c.accel_noise_m_per_s2 * n[2]
         return gyro, fx, fy
+
+
+class Instruments:
+    """The identification fixtures' lab instruments: bench load cell, recorded motor torque.
+
+    Their readings go into the datasets and never onto the bus; ``rng`` (seeded
+    from the rig's seed) makes them reproducible.  With ``enabled: false`` (or
+    ``ideal: true``) they are exact.
+    """
+
+    def __init__(self, cfg: InstrumentTruth, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.rng = rng
+
+    def moment(self, applied_nm: float) -> float:
+        """The recorded value of one settled bench moment."""
+        if not self.cfg.enabled:
+            return applied_nm
+        return applied_nm + self.cfg.load_cell_noise_nm * float(self.rng.standard_normal())
+
+    def torque(self, u: Array) -> Array:
+        """The recorded [knee, hip] torque of one sample."""
+        if not self.cfg.enabled:
+            return np.array(u, dtype=float)
+        return np.asarray(u + np.asarray(self.cfg.torque_noise_nm) * self.rng.standard_normal(2))
 
 
 def tilt(fx: float, fy: float) -> float:
