@@ -1,6 +1,6 @@
 # identify-shank (Sect. 2.4, Eq. 9).  Angles in radians, time in seconds.
 # MATLAB csaps smoothing parameter, as in the paper.  With time in seconds the spline's
-# half-gain frequency is (p / ((1 - p) dt))^(1/4) / (2 pi): about 90 Hz at 1 kHz, above the
+# half-gain frequency is (p / ((1 - p) dt))^(1/4) / (2 pi): about 75 Hz at the rig's 500 Hz, above the
 # shank's ~28 Hz oscillation and its first harmonics.
 smoothing_p: 0.99999999
 gravity_m_per_s2: 9.81

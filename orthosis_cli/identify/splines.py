@@ -18,8 +18,8 @@ natural cubic splines.  Dividing the first objective by :math:`p` gives the seco
 ``p -> 0`` tends to the least-squares straight line.  The result depends on the
 units of x (here seconds): on a uniform grid of step :math:`h` the spline acts as a
 low-pass filter with gain :math:`1 / (1 + \lambda h \omega^4)`, so the paper's
-p = 1 - 1e-8 at 1 kHz keeps motion up to about 90 Hz and p = 0.99 at 200 Hz up to
-about 2 Hz.  The mapping is tested against the independent ``csaps`` package and
+p = 1 - 1e-8 at the rig's 500 Hz keeps motion up to about 75 Hz and p = 0.99 up to
+about 2.4 Hz.  The mapping is tested against the independent ``csaps`` package and
 against a dense linear-algebra (Reinsch) construction.
 """
 
