@@ -86,7 +86,7 @@ def test_too_few_samples_for_the_spline(tmp_path: Path, good: dict[str, np.ndarr
 
 
 def test_too_few_samples_left_after_the_release_trim(tmp_path: Path, good: dict[str, np.ndarray]) -> None:
-    rows = good["shank"][:260].copy()  # 0.26 s of data, the cut at 0.2 s
+    rows = good["shank"][good["shank"][:, 1] < 0.26].copy()  # 0.26 s of data, the cut at 0.2 s
     src = _csv(tmp_path / "shank.csv", SHANK_H + ",release_time_s", np.c_[rows, np.full(len(rows), 0.2)])
     _expect_error(
         tmp_path,
@@ -125,7 +125,8 @@ def test_thigh_angles_in_degrees_are_caught(tmp_path: Path, good: dict[str, np.n
 
 
 def test_shank_angles_in_degrees_are_caught_by_their_span(tmp_path: Path, good: dict[str, np.ndarray]) -> None:
-    rows = good["shank"].copy()
+    # from 0.3 s on (0.2 s after the cut) the swing has decayed below 2 pi degrees
+    rows = good["shank"][good["shank"][:, 1] >= 0.3].copy()
     rows[:, 2] = np.degrees(rows[:, 2])
     assert np.max(np.abs(rows[:, 2])) < 2 * math.pi  # only the span gives it away
     src = _csv(tmp_path / "shank.csv", SHANK_H, rows)

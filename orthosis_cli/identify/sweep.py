@@ -7,7 +7,8 @@ instruments multiplied by ``scale`` (:func:`~orthosis_cli.rig.identification.sca
 for a few seeds.  The three identifications are run with the shipped configs
 (the shank on the ankle identified at the same noise level).  The result is the
 error of every estimate against the rig's truth: relative, absolute in rad for
-the ankle angles.
+the ankle angles; NaN where the identification refused the data (too
+ill-conditioned: the point where the noise breaks the fit).
 
 The same seed draws the same standard normal numbers at every scale, so along
 one seed the noise is scaled, not re-drawn.
@@ -20,13 +21,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from orthosis_cli.errors import DataError
 from orthosis_cli.identify import ankle, shank, thigh_torso
 from orthosis_cli.identify.data import AnkleData, ShankData, ThighTorsoData
+from orthosis_cli.identify.params import AnkleParams
 from orthosis_cli.model import Model
 from orthosis_cli.rig import identification as rid
 from orthosis_cli.rig.config import AnkleLoadConfig, RigConfig, ShankReleaseConfig, ThighTorsoConfig, Truth
@@ -96,30 +100,46 @@ def run(
             rms: dict[str, float] = {}
             ad = rid.record(model, "ankle-load", c, tr)
             assert isinstance(ad, AnkleData)
-            a = ankle.identify(ad, a_cfg).params
-            errors.update({n: _err(n, getattr(a, n), getattr(t_ank, n)) for n in ankle.NAMES})
-            rms["ankle"] = float(a.rms_nm or 0.0)
+            a: AnkleParams | None = None
+            try:
+                a = ankle.identify(ad, a_cfg).params
+                errors.update({n: _err(n, getattr(a, n), getattr(t_ank, n)) for n in ankle.NAMES})
+                rms["ankle"] = float(a.rms_nm or 0.0)
+            except DataError:  # refused (too ill-conditioned): the noise broke this fit
+                errors.update(dict.fromkeys(ankle.NAMES, math.nan))
+                rms["ankle"] = math.nan
             sd = rid.record(model, "shank-release", c, tr)
             assert isinstance(sd, ShankData)
-            s = shank.identify(sd, a, s_cfg).params
-            errors.update({n: _err(n, getattr(s, n), getattr(t_sh, n)) for n in shank.NAMES[1:]})
-            rms["shank"] = float(s.rms_nm or 0.0)
+            try:
+                if a is None:
+                    raise DataError("no ankle model")
+                s = shank.identify(sd, a, s_cfg).params
+                errors.update({n: _err(n, getattr(s, n), getattr(t_sh, n)) for n in shank.NAMES[1:]})
+                rms["shank"] = float(s.rms_nm or 0.0)
+            except DataError:
+                errors.update(dict.fromkeys(shank.NAMES[1:], math.nan))
+                rms["shank"] = math.nan
             td = rid.record(model, "thigh-torso-excitation", c, tr)
             assert isinstance(td, ThighTorsoData)
-            tt = thigh_torso.identify(td, t_cfg).params
-            errors.update({n: _err(n, getattr(tt, n), getattr(t_tt, n)) for n in thigh_torso.NAMES})
-            rms["knee"], rms["hip"] = (float(v) for v in (tt.rms_nm or [0.0, 0.0]))
+            try:
+                tt = thigh_torso.identify(td, t_cfg).params
+                errors.update({n: _err(n, getattr(tt, n), getattr(t_tt, n)) for n in thigh_torso.NAMES})
+                rms["knee"], rms["hip"] = (float(v) for v in (tt.rms_nm or [0.0, 0.0]))
+            except DataError:
+                errors.update(dict.fromkeys(thigh_torso.NAMES, math.nan))
+                rms["knee"] = rms["hip"] = math.nan
             rows.append(SweepRow(scale=scale, seed=seed, errors=errors, rms=rms))
     return rows
 
 
 def worst_by_scale(rows: Sequence[SweepRow]) -> dict[float, dict[str, float]]:
-    """For each noise scale, the worst error over seeds of every parameter."""
+    """For each noise scale, the worst error over seeds of every parameter (NaN: a fit was refused)."""
     out: dict[float, dict[str, float]] = {}
     for r in rows:
         cur = out.setdefault(r.scale, {})
         for k, v in r.errors.items():
-            cur[k] = max(cur.get(k, 0.0), v)
+            old = cur.get(k, 0.0)
+            cur[k] = math.nan if math.isnan(v) or math.isnan(old) else max(old, v)
     return out
 
 
