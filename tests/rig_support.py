@@ -8,10 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from orthosis_cli.model import Model
-from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.model import Q0, Model
 from orthosis_cli.rig.config import HostConfig, RigConfig, SafetyLimits, Truth
 
 
@@ -37,16 +35,17 @@ def short(cfg: RigConfig, duration_s: float) -> RigConfig:
 
 
 def reference(model: Model, controller: Any, q0: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The closed loop simulate integrates: Plant.accel + controller.torques, solve_ivp at rtol 1e-8."""
-    plant = Plant(model, PlantOptions())
+    """What ``orthosis simulate`` computes for the same start (default plant and integrator), sampled at t."""
+    from orthosis_cli.sim.simulate import InitialCondition, SimulateConfig, simulate
 
-    def f(_t: float, x: np.ndarray) -> np.ndarray:
-        q, qd = x[:3], x[3:]
-        return np.concatenate([qd, plant.accel(q, qd, controller.torques(q, qd))])
-
-    sol = solve_ivp(f, (0.0, float(t[-1])), np.concatenate([q0, np.zeros(3)]), rtol=1e-8, atol=1e-10, t_eval=t)
-    assert sol.success
-    return np.asarray(sol.y[:3].T)
+    rel = np.degrees(q0 - Q0)
+    duration = math.ceil(float(t[-1]) * 1000.0) / 1000.0
+    cfg = SimulateConfig(
+        initial=InitialCondition(knee_deg=float(rel[1]), hip_deg=float(rel[2]), ankle_deg=float(rel[0])),
+        duration_s=duration,
+    )
+    traj = simulate(model, controller, cfg)
+    return np.stack([np.interp(t, traj.t, traj.q[:, j]) for j in range(3)], axis=-1)
 
 
 def crouched(cfg: RigConfig) -> np.ndarray:
