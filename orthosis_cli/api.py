@@ -11,25 +11,12 @@ from orthosis_cli.errors import ArtefactError
 from orthosis_cli.model import Model, ModelParams
 
 MODEL_KIND = "orthosis/model"
-YAML_HEADER_KEYS = ("kind", "schema_version", "provenance")
 
 
 def read_model_params(path: str | Path, overrides: Sequence[str] = ()) -> ModelParams:
     """Model parameters from a model YAML (hand-written or written by ``assemble``) or HDF5."""
     p = Path(path)
-    if artefacts.is_hdf5(p):
-        with artefacts.open_h5(p, MODEL_KIND) as fh:
-            if "model_yaml" not in fh:
-                raise ArtefactError(f"{p}: model artefact has no /model_yaml dataset")
-            text = (
-                fh["model_yaml"][()].decode() if isinstance(fh["model_yaml"][()], bytes) else str(fh["model_yaml"][()])
-            )
-        import yaml
-
-        data = yaml.safe_load(text)
-    else:
-        data = artefacts.read_yaml_artefact(p, MODEL_KIND)
-    data = {k: v for k, v in data.items() if k not in YAML_HEADER_KEYS}
+    data = artefacts.read_body(p, MODEL_KIND, "model_yaml")
     data = config.apply_overrides(data, overrides, str(p))
     return config.from_mapping(ModelParams, data, str(p))
 

@@ -114,6 +114,13 @@ def check_output(path: str | Path, overwrite: bool) -> Path:
     return p
 
 
+def check_outputs(overwrite: bool, *paths: str | Path | None) -> None:
+    """:func:`check_output` for each given path (``None`` entries, e.g. an absent ``--plot``, are skipped)."""
+    for p in paths:
+        if p is not None:
+            check_output(p, overwrite)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; rename it into place on success."""
@@ -211,6 +218,24 @@ def read_yaml_artefact(path: str | Path, expected: str | Sequence[str] | None = 
         raise ConfigError(f"{p}: kind: expected a string")
     _check_kind(p, kind, version, expected)
     return data
+
+
+def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> dict[str, Any]:
+    """The YAML body of a small artefact: a hand-editable YAML file, or the ``/dataset`` text of an HDF5 one.
+
+    The kind is checked either way; the YAML header (kind, schema_version, provenance) is not returned.
+    """
+    p = Path(path)
+    if not is_hdf5(p):
+        return read_yaml_artefact(p, expected)
+    with open_h5(p, expected) as fh:
+        if dataset not in fh:
+            raise ArtefactError(f"{p}: {fh.attrs['kind']} artefact has no /{dataset} dataset")
+        raw = fh[dataset][()]
+    data = yaml.safe_load(raw.decode() if isinstance(raw, bytes) else str(raw))
+    if not isinstance(data, dict):
+        raise ArtefactError(f"{p}: /{dataset} does not hold a YAML mapping")
+    return {k: v for k, v in data.items() if k not in ("kind", "schema_version", "provenance")}
 
 
 def artefact_kind(path: str | Path) -> str | None:

@@ -16,6 +16,7 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
+    echo_estimates,
     emit_json,
     overrides,
     progress,
@@ -43,9 +44,7 @@ def main(
         from orthosis_cli.identify.params import PARAM_KINDS, AnkleParams
 
         cfg = load(ankle.AnkleIdentConfig, config, overrides(set_))
-        artefacts.check_output(out, overwrite)
-        if plot is not None:
-            artefacts.check_output(plot, overwrite)
+        artefacts.check_outputs(overwrite, out, plot)
         d = read_ankle(data, max_angle_span_rad=cfg.max_angle_span_rad, min_points=cfg.min_points)
         progress(f"fitting Eq. 8 to {d.angle.size} points of {data}")
         res = ankle.identify(d, cfg)
@@ -59,6 +58,5 @@ def main(
         if json_:
             emit_json({"out": str(out), **s})
         else:
-            for n, v in s["params"].items():
-                typer.echo(f"{n:>16} = {v: .5g} ± {s['standard_errors'][n]:.2g}")
+            echo_estimates(s["params"], s["standard_errors"])
             typer.echo(f"RMS moment error {s['rms_nm']:.4f} Nm; wrote {out}")

@@ -16,6 +16,7 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
+    echo_estimates,
     emit_json,
     overrides,
     progress,
@@ -49,9 +50,7 @@ def main(
         from orthosis_cli.identify.params import PARAM_KINDS, AnkleParams, ShankParams, read_params
 
         cfg = load(shank.ShankIdentConfig, config, overrides(set_))
-        artefacts.check_output(out, overwrite)
-        if plot is not None:
-            artefacts.check_output(plot, overwrite)
+        artefacts.check_outputs(overwrite, out, plot)
         ankle_params = read_params(AnkleParams, ankle)
         d = read_shank(data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples)
         progress(f"regressing Eq. 9 on {len(d.trials)} release trial(s) of {data}")
@@ -66,8 +65,7 @@ def main(
         if json_:
             emit_json({"out": str(out), **s})
         else:
-            for n, v in s["params"].items():
-                typer.echo(f"{n:>28} = {v: .5g} ± {s['standard_errors'][n]:.2g}")
+            echo_estimates(s["params"], s["standard_errors"])
             held = " (m1 x1 held from the config)" if s["mass_moment_held"] else ""
             typer.echo(
                 f"q_r - pi/2 = {s['damping_threshold_rad']:.4g} rad; RMS moment error {s['rms_nm']:.4f} Nm{held}"

@@ -16,6 +16,7 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
+    echo_estimates,
     emit_json,
     overrides,
     progress,
@@ -48,9 +49,7 @@ def main(
         from orthosis_cli.identify.params import PARAM_KINDS, ThighTorsoParams
 
         cfg = load(thigh_torso.ThighTorsoIdentConfig, config, overrides(set_))
-        artefacts.check_output(out, overwrite)
-        if plot is not None:
-            artefacts.check_output(plot, overwrite)
+        artefacts.check_outputs(overwrite, out, plot)
         d = read_thigh_torso(data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples)
         progress(f"regressing Eq. 10 on {d.t.size} samples of {data}")
         res = thigh_torso.identify(d, cfg)
@@ -64,8 +63,7 @@ def main(
         if json_:
             emit_json({"out": str(out), **s})
         else:
-            for n, v in s["params"].items():
-                typer.echo(f"{n:>26} = {v: .5g} ± {s['standard_errors'][n]:.2g}")
+            echo_estimates(s["params"], s["standard_errors"])
             typer.echo(
                 f"RMS torque error knee {s['rms_nm']['knee']:.3f} Nm, hip {s['rms_nm']['hip']:.3f} Nm; "
                 f"condition number {s['condition_number']:.3g} (unit-norm columns {s['condition_number_scaled']:.3g})"

@@ -88,6 +88,13 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def echo_estimates(params: dict[str, float], errors: dict[str, float]) -> None:
+    """One line per identified parameter: value and standard error, names right-aligned."""
+    width = max(len(n) for n in params)
+    for n, v in params.items():
+        typer.echo(f"{n:>{width}} = {v: .5g} ± {errors[n]:.2g}")
+
+
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)

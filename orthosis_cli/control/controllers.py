@@ -226,21 +226,10 @@ def make_controller(spec: ControllerSpec, model: Model) -> Controller:
 
 def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> ControllerSpec:
     """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis)."""
-    import yaml
-
     from orthosis_cli import artefacts, config
-    from orthosis_cli.errors import ArtefactError
 
     p = Path(path)
-    if artefacts.is_hdf5(p):
-        with artefacts.open_h5(p, (CONTROLLER_KIND, "orthosis/synthesis")) as fh:
-            if "spec_yaml" not in fh:
-                raise ArtefactError(f"{p}: controller artefact has no /spec_yaml dataset")
-            raw = fh["spec_yaml"][()]
-        data = yaml.safe_load(raw.decode() if isinstance(raw, bytes) else str(raw))
-    else:
-        data = artefacts.read_yaml_artefact(p, CONTROLLER_KIND)
-    data = {k: v for k, v in data.items() if k not in ("kind", "schema_version", "provenance")}
+    data = artefacts.read_body(p, (CONTROLLER_KIND, "orthosis/synthesis"), "spec_yaml")
     data = config.apply_overrides(data, overrides, str(p))
     return config.from_mapping(ControllerSpec, data, str(p))
 

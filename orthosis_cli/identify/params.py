@@ -112,21 +112,10 @@ PARAM_KINDS: dict[type, str] = {
 
 def read_params(cls: type[T], path: str | Path) -> T:
     """Read a parameter set from an identify artefact (HDF5) or a hand-written YAML."""
-    import yaml
-
     from orthosis_cli import artefacts, config
-    from orthosis_cli.errors import ArtefactError
 
     p = Path(path)
-    kind = PARAM_KINDS[cls]
-    if artefacts.is_hdf5(p):
-        with artefacts.open_h5(p, kind) as fh:
-            if "params_yaml" not in fh:
-                raise ArtefactError(f"{p}: {kind} artefact has no /params_yaml dataset")
-            raw = fh["params_yaml"][()]
-        data = yaml.safe_load(raw.decode() if isinstance(raw, bytes) else str(raw))
-    else:
-        data = artefacts.read_yaml_artefact(p, kind)
+    data = artefacts.read_body(p, PARAM_KINDS[cls], "params_yaml")
     return config.from_mapping(cls, data, str(p))
 
 
