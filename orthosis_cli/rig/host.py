@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli.errors import RigError
+from orthosis_cli.interrupts import StopRequest
 from orthosis_cli.rig.config import RigConfig
 from orthosis_cli.rig.protocol import Command, E2EError, Protocol, State
 from orthosis_cli.rig.safety import fault_names
@@ -97,8 +98,11 @@ class Host:
         pump: Callable[[], None] | None = None,
         trace: Callable[[can.Message], None] | None = None,
         on_event: Callable[[dict[str, Any]], None] | None = None,
+        stop_request: StopRequest | None = None,
     ) -> None:
         self.bus = bus
+        # polled once per period, so Ctrl-C lands between periods, never inside one
+        self.stop_request = stop_request if stop_request is not None else StopRequest()
         self.cfg = cfg
         self.dt = cfg.period_s
         self.proto = Protocol(max_delta=cfg.e2e_max_delta_counter)
@@ -165,6 +169,7 @@ class Host:
         behind, older periods still queued are skipped (counted in
         ``stale_periods_skipped``).
         """
+        self.stop_request.check()
         t0 = time.perf_counter()
         self.heartbeat()
         if self.pump is not None:
@@ -172,6 +177,7 @@ class Host:
         deadline = time.monotonic() + self.cfg.host.response_timeout_s
         obs = None
         while obs is None:
+            self.stop_request.check()
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise RigError(

@@ -16,12 +16,14 @@ from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ConfigError, InterruptedRunError, RigError
+from orthosis_cli.interrupts import StopRequest, deferred_interrupts
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.rig import experiments as ex
 from orthosis_cli.rig.config import RigConfig, Truth
 from orthosis_cli.rig.device import Device
 from orthosis_cli.rig.host import Host
+from orthosis_cli.rig.protocol import Command, State
 from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
 from orthosis_cli.rig.sensors import Instruments
 from orthosis_cli.rig.transports import Transport, open_bus
@@ -70,7 +72,28 @@ def run_rig(
     inputs: tuple[str | Path | None, ...] = (),
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Run one experiment on the rig and write its outputs; returns a summary."""
+    """Run one experiment on the rig and write its outputs; returns a summary.
+
+    Ctrl-C or SIGTERM stops the run between two periods: the device is told to
+    DISABLE, the data recorded so far is kept (``complete = False``) and
+    :class:`InterruptedRunError` carries the exit code 128 + signal.
+    """
+    with deferred_interrupts() as stop_request:
+        return _run_rig(model, controller, spec, cfg, truth, out, overwrite, inputs, progress, stop_request)
+
+
+def _run_rig(
+    model: Model,
+    controller: Controller | None,
+    spec: RigRunSpec,
+    cfg: RigConfig,
+    truth: Truth,
+    out: Path | str,
+    overwrite: bool,
+    inputs: tuple[str | Path | None, ...],
+    progress: Callable[[str], None] | None,
+    stop_request: StopRequest,
+) -> dict[str, Any]:
     if spec.experiment == "crouch-to-stand" and controller is None:
         raise ConfigError("crouch-to-stand: --controller is required")
     out = Path(out)
@@ -83,6 +106,7 @@ def run_rig(
     trace = Trace(trace_path(out, cfg.trace), cfg.trace) if cfg.trace != "none" else None
     recorder: RunRecorder | None = None
     device: Device | None = None
+    host: Host | None = None
     stop = threading.Event()
     thread: threading.Thread | None = None
     complete = False
@@ -112,7 +136,7 @@ def run_rig(
             else:
                 thread = threading.Thread(target=device.serve_forever, args=(stop,), daemon=True)
                 thread.start()
-        host = Host(host_bus, cfg, pump=pump, trace=trace, on_event=event_sink)
+        host = Host(host_bus, cfg, pump=pump, trace=trace, on_event=event_sink, stop_request=stop_request)
 
         def host_sink(r: dict[str, Any]) -> None:
             if rec is not None:
@@ -161,7 +185,11 @@ def run_rig(
         complete = True
         return summary
     except KeyboardInterrupt:
-        raise InterruptedRunError(f"{out}: interrupted; the data recorded so far was kept (complete = False)") from None
+        if host is not None:
+            _disable_quietly(host)
+        err = InterruptedRunError(f"{out}: interrupted; the data recorded so far was kept (complete = False)")
+        err.exit_code = stop_request.exit_code
+        raise err from None
     finally:
         stop.set()
         if thread is not None:
@@ -173,6 +201,15 @@ def run_rig(
         host_bus.shutdown()
         if device_bus is not None:
             device_bus.shutdown()
+
+
+def _disable_quietly(host: Host) -> None:
+    """Leave the device safe at once rather than after its heartbeat timeout; best effort."""
+    try:
+        if host.state == State.ENABLED:
+            host.send_control(Command.DISABLE)
+    except Exception:  # the bus may already be gone; the device's watchdog still covers it
+        pass
 
 
 def _finish_run(
