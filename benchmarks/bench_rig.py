@@ -1,8 +1,9 @@
-"""Cost of one rig control period, against the plant step alone, measured in the same run (medians).
+"""Cost of one rig control period, measured in the same run (medians of repeats).
 
-Prints: the plant's RK4 step per period (baseline), a full lock-step period over the
-virtual bus (host + device + protocol + recording) and its ratio to the baseline, and
-the deadline-miss rate of the real-time mode at the default rate, in-process.
+Prints: the plant's RK4 step per period on the numpy path (baseline) and on the compiled
+path the standing device uses, with their ratio; a full lock-step period over the virtual
+bus (host + device + protocol + recording) against the control period; and the
+deadline-miss rate of the real-time mode at the default rate, in-process.
 """
 
 from __future__ import annotations
@@ -33,17 +34,23 @@ def main() -> None:
     ctrl = load_controller(ROOT / "configs" / "paper" / "mbc.yaml", model)
     cfg = RigConfig()
     truth = Truth()
-    legs = Legs(*leg_params(truth, model.params), "standing", truth)
     q = np.tile([1.64, -0.41, 0.94], (2, 1))
     qd = np.zeros((2, 3))
     u = np.ones((2, 2))
-    samples = []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        for _ in range(200):
-            legs.rk4(q, qd, u, cfg.period_s / cfg.substeps)
-        samples.append((time.perf_counter() - t0) / 200 * cfg.substeps)
-    base = statistics.median(samples)
+
+    def step_cost(legs: Legs) -> float:
+        legs.rk4(q, qd, u, cfg.period_s / cfg.substeps)  # compile / warm up
+        samples = []
+        for _ in range(7):
+            t0 = time.perf_counter()
+            for _ in range(200):
+                legs.rk4(q, qd, u, cfg.period_s / cfg.substeps)
+            samples.append((time.perf_counter() - t0) / 200 * cfg.substeps)
+        return statistics.median(samples)
+
+    params = leg_params(truth, model.params)
+    base = step_cost(Legs(*params, "standing", truth, compiled=False))
+    fast = step_cost(Legs(*params, "standing", truth))
     runs = []
     with tempfile.TemporaryDirectory() as d:
         for i in range(3):
@@ -59,8 +66,9 @@ def main() -> None:
         rt = replace(c, timing="realtime")
         s = run_rig(model, ctrl, RigRunSpec("crouch-to-stand"), rt, truth, Path(d) / "rt.h5")
     period = statistics.median(runs)
-    print(f"plant RK4 per period (baseline):      {base * 1e3:.3f} ms")
-    print(f"lock-step period over the virtual bus: {period * 1e3:.3f} ms  ({period / base:.1f}x baseline)")
+    print(f"plant RK4 per period, numpy (baseline): {base * 1e3:.3f} ms")
+    print(f"plant RK4 per period, compiled:         {fast * 1e3:.4f} ms  ({base / fast:.0f}x faster)")
+    print(f"lock-step period over the virtual bus:  {period * 1e3:.3f} ms  ({period / base:.2f}x the numpy step)")
     print(f"lock-step speed vs real time at {cfg.control_rate_hz:g} Hz: {cfg.period_s / period:.2f}x")
     dev = s["device"]
     print(

@@ -105,6 +105,28 @@ def test_foot_shank_fixture_rests_where_the_foot_balances_the_bench_load(model: 
     assert u1 + 3.0 - model.g * 0.00415 * math.cos(q[0, 0]) == pytest.approx(0.0, abs=1e-3)
 
 
+def test_compiled_standing_step_matches_the_numpy_plant_for_two_different_legs(model: Model) -> None:
+    # asymmetric legs and the extra Coulomb friction: every parameter row of the packed plant is used
+    left, right = leg_params(Truth(legs=LegsTruth(right_phi_scale=1.1, right_friction_scale=0.8)), model.params)
+    fast = Legs(left, right, "standing", Truth())
+    ref = Legs(left, right, "standing", Truth(), compiled=False)
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        # the same state and torque on both legs, so the legs differ only by their parameters
+        q = np.tile(np.array([math.pi / 2, 0.0, 0.0]) + rng.uniform(-0.6, 0.6, 3), (2, 1))
+        qd = np.tile(rng.uniform(-3.0, 3.0, 3), (2, 1))
+        u = np.tile(rng.uniform(-15.0, 15.0, 2), (2, 1))
+        qn, qdn = fast.rk4(q, qd, u, 0.002)
+        qr, qdr = ref.rk4(q, qd, u, 0.002)
+        assert np.allclose(qn, qr, rtol=1e-12, atol=1e-13)
+        assert np.allclose(qdn, qdr, rtol=1e-11, atol=1e-11)
+        qdd, zmp = fast.accel_and_zmp(q, qd, u)
+        qdd_r, zmp_r = ref.accel_and_zmp(q, qd, u)
+        assert np.allclose(qdd, qdd_r, rtol=1e-11, atol=1e-10)
+        assert np.allclose(zmp, zmp_r, rtol=1e-10, atol=1e-12)
+        assert not np.allclose(qdd[0], qdd[1], rtol=1e-3)
+
+
 def test_right_leg_asymmetry_scales_its_parameters(model: Model) -> None:
     left, right = leg_params(Truth(legs=LegsTruth(right_phi_scale=1.1)), model.params)
     assert right.inertial.phi1_kg_m == pytest.approx(1.1 * left.inertial.phi1_kg_m)

@@ -32,6 +32,7 @@ from orthosis_cli.model import Model, ModelParams
 from orthosis_cli.model.params import Inertial
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.rig.config import Truth
+from orthosis_cli.sim.integrate import eval_held, pack_plant, step_held
 
 Array = NDArray[Any]
 
@@ -97,7 +98,9 @@ def constrained_accel(
 class Legs:
     """Two legs (a batch of two states) stepped with fixed-step RK4."""
 
-    def __init__(self, left: ModelParams, right: ModelParams, fixture: FixtureName, truth: Truth) -> None:
+    def __init__(
+        self, left: ModelParams, right: ModelParams, fixture: FixtureName, truth: Truth, *, compiled: bool = True
+    ) -> None:
         self.fixture = fixture
         self.free = FREE_JOINTS[fixture]
         if fixture == "foot-shank":
@@ -106,12 +109,20 @@ class Legs:
         self.models = [Model(left)] if left is right else [Model(left), Model(right)]
         self.plants = [Plant(m, opts) for m in self.models]
         self.held_angle = math.radians(truth.fixture.upside_down_shank_angle_deg)
+        # Standing, every joint is free: the compiled copy of Plant (pinned to it by the tests)
+        # steps both legs in microseconds instead of a millisecond, which is what lets the
+        # real-time mode keep its deadlines.  The fixtures that hold joints stay on numpy.
+        self._packed: Array | None = None
+        if fixture == "standing" and compiled:
+            self._packed = np.stack([pack_plant(self.plants[min(i, len(self.plants) - 1)]) for i in range(2)])
 
     def model(self, leg: int) -> Model:
         return self.models[min(leg, len(self.models) - 1)]
 
     def accel(self, q: Array, qd: Array, u: Array, external: Array | None = None) -> Array:
         """(2, 3) accelerations for (2, 3) states and (2, 2) actuator torques."""
+        if self._packed is not None and external is None:
+            return eval_held(np.concatenate([q, qd], axis=1), self._packed, u)[:, :3]
         if len(self.plants) == 1:
             return constrained_accel(self.plants[0], q, qd, u, self.free, external)
         out = np.empty_like(q)
@@ -122,6 +133,9 @@ class Legs:
 
     def rk4(self, q: Array, qd: Array, u: Array, h: float, external: Array | None = None) -> tuple[Array, Array]:
         """One RK4 step of length ``h`` with the torque held (zero-order hold)."""
+        if self._packed is not None and external is None:
+            xn = step_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float), h)
+            return xn[:, :3], xn[:, 3:]
         k1v = self.accel(q, qd, u, external)
         k1q = qd
         k2q = qd + 0.5 * h * k1v
@@ -133,6 +147,14 @@ class Legs:
         qn = q + h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q)
         qdn = qd + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
         return qn, qdn
+
+    def accel_and_zmp(self, q: Array, qd: Array, u: Array) -> tuple[Array, Array]:
+        """(2, 3) accelerations and the (2,) ZMP they give (standing fixture)."""
+        if self._packed is not None:
+            o = eval_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float))
+            return o[:, :3], o[:, 6].copy()
+        qdd = self.accel(q, qd, u)
+        return qdd, self.zmp(q, qd, qdd)
 
     def zmp(self, q: Array, qd: Array, qdd: Array) -> Array:
         """Anterior-positive ZMP of each leg (standing fixture), (2,) m."""

@@ -98,8 +98,9 @@ def rk4(f: Callable[[float, Array], Array], x0: ArrayLike, dt: float, n_steps: i
 
 # -- the compiled copy ------------------------------------------------------------------------
 
-#: controller codes of the compiled kernel
-CTRL_PASSIVE, CTRL_MBC, CTRL_LINEAR = 0, 1, 2
+#: controller codes of the compiled kernel; ``held``: [u2, u3] given in the gain slots (the rig's
+#: motors apply a zero-order-hold torque that the device computes, see :func:`step_held`)
+CTRL_PASSIVE, CTRL_MBC, CTRL_LINEAR, CTRL_HELD = 0, 1, 2, 3
 
 # positions in the packed parameter vector
 _P_PHI = 0  # 6: Phi_1..Phi_6
@@ -117,6 +118,23 @@ N_PARAMS = 50
 
 def pack(plant: Plant, controller: Controller) -> Array:
     """The closed loop as one float vector for :func:`run_cells` (same numbers the numpy path uses)."""
+    p = pack_plant(plant)
+    if isinstance(controller, MomentumController):
+        p[_P_CTRL] = CTRL_MBC
+        p[_P_GAINS : _P_GAINS + 8] = controller.gains.as_array()
+    elif isinstance(controller, LinearController):
+        p[_P_CTRL] = CTRL_LINEAR
+        p[_P_GAINS : _P_GAINS + 6] = controller.P.ravel()
+        p[_P_GAINS + 6 : _P_GAINS + 12] = controller.D.ravel()
+    elif isinstance(controller, PassiveController):
+        p[_P_CTRL] = CTRL_PASSIVE
+    else:
+        raise ConfigError(f"controller {getattr(controller, 'name', controller)!r}: not supported by the batch engine")
+    return p
+
+
+def pack_plant(plant: Plant) -> Array:
+    """The plant alone, its actuator torques given per call (:func:`step_held`, :func:`eval_held`)."""
     m = plant.model
     prm = m.params
     a = prm.assumptions
@@ -136,17 +154,7 @@ def pack(plant: Plant, controller: Controller) -> Array:
     p[_P_FLAGS : _P_FLAGS + 5] = (o.ankle_stiffness, o.ankle_damping, o.viscous, o.coulomb, o.bias)
     p[_P_LIMIT] = math.inf if o.torque_limit_nm is None else o.torque_limit_nm
     p[_P_MASS], p[_P_H], p[_P_HEEL], p[_P_TOE] = a.supported_mass, a.ankle_height_m, a.support_heel_m, a.support_toe_m
-    if isinstance(controller, MomentumController):
-        p[_P_CTRL] = CTRL_MBC
-        p[_P_GAINS : _P_GAINS + 8] = controller.gains.as_array()
-    elif isinstance(controller, LinearController):
-        p[_P_CTRL] = CTRL_LINEAR
-        p[_P_GAINS : _P_GAINS + 6] = controller.P.ravel()
-        p[_P_GAINS + 6 : _P_GAINS + 12] = controller.D.ravel()
-    elif isinstance(controller, PassiveController):
-        p[_P_CTRL] = CTRL_PASSIVE
-    else:
-        raise ConfigError(f"controller {getattr(controller, 'name', controller)!r}: not supported by the batch engine")
+    p[_P_CTRL] = CTRL_HELD
     return p
 
 
@@ -206,6 +214,9 @@ def _eval(x: Array, p: Array, out: Array) -> None:  # pragma: no cover - compile
         e1 = q1 - math.pi / 2
         u2 = -(e1 * k[0] + q2 * k[1] + q3 * k[2]) - (d1 * k[6] + d2 * k[7] + d3 * k[8])
         u3 = -(e1 * k[3] + q2 * k[4] + q3 * k[5]) - (d1 * k[9] + d2 * k[10] + d3 * k[11])
+    elif ctrl == 3.0:
+        u2 = k[0]
+        u3 = k[1]
     else:
         u2 = 0.0
         u3 = 0.0
@@ -319,6 +330,62 @@ def rhs_single(x: Array, p: Array) -> Array:  # pragma: no cover - compiled
     xd[4] = out[1]
     xd[5] = out[2]
     return xd
+
+
+@njit(cache=True, fastmath=False)
+def eval_held(X: Array, P: Array, U: Array) -> Array:  # pragma: no cover - compiled
+    """:func:`_eval` of plant row ``P[i]`` (packed by :func:`pack_plant`) at X[i] (6,) with torques U[i] (2,)."""
+    n = X.shape[0]
+    out = np.empty((n, 8))
+    for i in range(n):
+        p = P[i].copy()
+        p[38] = U[i, 0]
+        p[39] = U[i, 1]
+        _eval(X[i], p, out[i])
+    return out
+
+
+@njit(cache=True, fastmath=False)
+def step_held(X: Array, P: Array, U: Array, h: float) -> Array:  # pragma: no cover - compiled
+    """One classical RK4 step of length ``h`` for each row, torques U (n, 2) held over the step."""
+    n = X.shape[0]
+    Xn = np.empty((n, 6))
+    xs = np.empty(6)
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    o = np.empty(8)
+    for i in range(n):
+        p = P[i].copy()
+        p[38] = U[i, 0]
+        p[39] = U[i, 1]
+        x = X[i]
+        _eval(x, p, o)
+        for j in range(3):
+            k1[j] = x[3 + j]
+            k1[3 + j] = o[j]
+        for j in range(6):
+            xs[j] = x[j] + 0.5 * h * k1[j]
+        _eval(xs, p, o)
+        for j in range(3):
+            k2[j] = xs[3 + j]
+            k2[3 + j] = o[j]
+        for j in range(6):
+            xs[j] = x[j] + 0.5 * h * k2[j]
+        _eval(xs, p, o)
+        for j in range(3):
+            k3[j] = xs[3 + j]
+            k3[3 + j] = o[j]
+        for j in range(6):
+            xs[j] = x[j] + h * k3[j]
+        _eval(xs, p, o)
+        for j in range(3):
+            k4[j] = xs[3 + j]
+            k4[3 + j] = o[j]
+        for j in range(6):
+            Xn[i, j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return Xn
 
 
 #: columns of :func:`run_cells`' result
