@@ -99,10 +99,25 @@ def main(
         t = res.chosen.terms
         typer.echo(
             f"synthesize {type_}: {len(res.starts)} starts ({res.n_feasible} feasible) on {res.executor}, "
-            f"best J = {t.J:.4f} (start {res.chosen_index}, {'stable' if res.stable else 'UNSTABLE'}) "
-            f"in {res.wall_time_s:.1f} s",
+            f"chosen J = {t.J:.4f} (start {res.chosen_index}, {cfg.selection}, "
+            f"{'stable' if res.stable else 'UNSTABLE'}) in {res.wall_time_s:.1f} s",
             err=True,
         )
+        sc = res.screen_summary()
+        if sc is not None:
+            ics = "; ".join(f"knee {k:g}, hip {h:g} deg" for k, h in sc["initial_conditions_deg"])
+            typer.echo(
+                f"screen on the nonlinear plant from {ics}: {sc['passed']} of {sc['screened']} feasible starts "
+                f"pass ({sc['counts']})",
+                err=True,
+            )
+            low = sc["lowest_J"]
+            typer.echo(
+                f"  chosen: {', '.join(sc['chosen']['outcomes'])}"
+                f"{'' if sc['chosen']['passed'] else ' (fails the screen)'}; "
+                f"lowest J {low['J']:.4f} (start {low['start']}): {', '.join(low['outcomes'])}",
+                err=True,
+            )
         if json_:
             summary = res.summary()
             summary["out"] = str(out_p)

@@ -53,18 +53,28 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from orthosis_cli.config import FieldError, positive, require
-from orthosis_cli.control.controllers import MBC_GAIN_NAMES, ControllerSpec, LinearGains, MBCGains
+from orthosis_cli.control.controllers import (
+    MBC_GAIN_NAMES,
+    Controller,
+    ControllerSpec,
+    LinearController,
+    LinearGains,
+    MBCGains,
+    MomentumController,
+)
 from orthosis_cli.control.linearize import mbc_affine
 from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
 from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective_terms
 from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.model import Model
+from orthosis_cli.model.plant import PlantOptions
+from orthosis_cli.sim.metrics import MetricThresholds
 
 Array = NDArray[Any]
 
 SYNTHESIS_KIND = "orthosis/synthesis"
 SYNTHESIS_TYPES = ("mbc", "lqr")
-SELECTION_RULES = ("lowest-J", "lowest-J-stable-feasible")
+SELECTION_RULES = ("lowest-J", "lowest-J-stable-feasible", "lowest-J-screened")
 
 #: J given to a weight vector whose Riccati equation cannot be solved; above any penalty an optimiser meets
 CARE_FAILURE_J = 1e15
@@ -115,6 +125,66 @@ class LQRConfig:
         positive(self.start_range, "start_range")
 
 
+#: outcome names of the screen, as the viability engine classifies a run (without "no_balanced_ic")
+SCREEN_OUTCOMES = ("viable", "knee_hyperextension", "zmp_exit", "both", "destabilised")
+#: outcome code of a start that was not screened (not feasible and stable)
+NOT_SCREENED = -1
+#: the viability engine's default step
+SCREEN_DT_S = 1e-3
+
+
+@dataclass(frozen=True)
+class ScreenConfig:
+    """A nonlinear check of every start's final gains, before selection.
+
+    Pole placement sees only the linearised closed loop: many of its local minima
+    hyperextend the knee or fall over once the full plant starts from a crouch
+    (the paper hand-picked its controllers).  The screen runs each start's gains
+    with the viability engine (:func:`orthosis_cli.sim.viability.compute_cells`:
+    the full nonlinear plant of ``plant``, fixed-step RK4 at 1 ms) from every
+    initial condition ``(knee_deg[i], hip_deg[i])``, at rest with the ankle
+    balanced (Eq. 21), and classifies each run as ``viability`` does.  A start
+    passes when every outcome is in ``accept`` and, if set, no peak torque is
+    above ``max_peak_torque_nm``.  ``selection: lowest-J-screened`` chooses among
+    the starts that pass.
+    """
+
+    enabled: bool = True
+    #: the crouched start of Sect. 4.1 by default (the same as configs/paper/simulate.yaml)
+    knee_deg: tuple[float, ...] = (-23.6,)
+    hip_deg: tuple[float, ...] = (54.0,)
+    duration_s: float = 5.0
+    plant: PlantOptions = PlantOptions()
+    thresholds: MetricThresholds = MetricThresholds()
+    #: ZMP exits are accepted by default: with the pendulum's own 10.5 kg the paper's gains leave too
+    accept: tuple[str, ...] = ("viable", "zmp_exit")
+    max_peak_torque_nm: float | None = None
+
+    def __post_init__(self) -> None:
+        require(len(self.knee_deg) >= 1, "knee_deg", "needs at least one initial condition")
+        require(
+            len(self.knee_deg) == len(self.hip_deg),
+            "hip_deg",
+            f"must pair with knee_deg: {len(self.hip_deg)} values against {len(self.knee_deg)}",
+        )
+        positive(self.duration_s, "duration_s")
+        require(len(self.accept) >= 1, "accept", "needs at least one outcome")
+        for name in self.accept:
+            require(
+                name in SCREEN_OUTCOMES,
+                "accept",
+                f"expected outcomes among {', '.join(SCREEN_OUTCOMES)}, got {name!r}",
+            )
+        if self.max_peak_torque_nm is not None:
+            positive(self.max_peak_torque_nm, "max_peak_torque_nm")
+        n = self.duration_s / SCREEN_DT_S
+        require(abs(n - round(n)) < 1e-6, "duration_s", f"must be a whole number of {SCREEN_DT_S * 1e3:g} ms steps")
+
+    @property
+    def initial_conditions(self) -> list[list[float]]:
+        return [[k, h] for k, h in zip(self.knee_deg, self.hip_deg, strict=True)]
+
+
 @dataclass(frozen=True)
 class SynthesisConfig:
     """Everything ``orthosis synthesize`` needs besides the model, the type and the seed."""
@@ -126,9 +196,10 @@ class SynthesisConfig:
     bounds: tuple[float, float] = (-100.0, 100.0)
     #: most candidate points the start sampler may draw in total
     sampling_budget: int = 200_000
-    selection: Literal["lowest-J", "lowest-J-stable-feasible"] = "lowest-J"
+    selection: Literal["lowest-J", "lowest-J-stable-feasible", "lowest-J-screened"] = "lowest-J"
     annealing: AnnealingConfig = AnnealingConfig()
     lqr: LQRConfig = LQRConfig()
+    screen: ScreenConfig = ScreenConfig()
 
     def __post_init__(self) -> None:
         require(self.starts >= 1, "starts", f"must be >= 1, got {self.starts}")
@@ -140,6 +211,8 @@ class SynthesisConfig:
             "sampling_budget",
             f"must be at least starts ({self.starts}), got {self.sampling_budget}",
         )
+        if self.selection == "lowest-J-screened" and not self.screen.enabled:
+            raise FieldError("selection", "lowest-J-screened needs screen.enabled: true")
 
 
 # -- problems: one objective evaluation each --------------------------------------------
@@ -424,6 +497,79 @@ def run_start(task: StartTask) -> StartResult:
     )
 
 
+# -- the nonlinear screen ----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ScreenResult:
+    """Rows: starts; columns: the screen's initial conditions.  Outcome codes index SCREEN_OUTCOMES."""
+
+    outcome: Array  # int8, NOT_SCREENED for starts that are not feasible and stable
+    peak_torque_nm: Array
+    settling_time_s: Array
+    zmp_min_m: Array
+    zmp_max_m: Array
+    passed: Array  # (n_starts,) bool
+
+    def outcomes_of(self, i: int) -> list[str]:
+        return ["not_screened" if c == NOT_SCREENED else SCREEN_OUTCOMES[c] for c in self.outcome[i]]
+
+    def describe_counts(self) -> str:
+        """``"12 both, 3 destabilised, ..."`` over every screened run."""
+        codes, counts = np.unique(self.outcome[self.outcome != NOT_SCREENED], return_counts=True)
+        parts = [f"{n} {SCREEN_OUTCOMES[c]}" for c, n in zip(codes.tolist(), counts.tolist(), strict=True)]
+        return ", ".join(parts) if parts else "no start was feasible and stable"
+
+    def of_start(self, i: int) -> dict[str, Any]:
+        return {
+            "outcomes": self.outcomes_of(i),
+            "peak_torque_nm": self.peak_torque_nm[i].tolist(),
+            "settling_time_s": [None if math.isnan(v) else v for v in self.settling_time_s[i].tolist()],
+            "zmp_range_m": np.stack([self.zmp_min_m[i], self.zmp_max_m[i]], axis=-1).tolist(),
+            "passed": bool(self.passed[i]),
+        }
+
+
+def controller_of(model: Model, problem: MBCProblem | LQRProblem, x: ArrayLike) -> Controller:
+    """The controller a decision vector stands for."""
+    xa = np.asarray(x, dtype=float)
+    if isinstance(problem, MBCProblem):
+        return MomentumController(model, MBCGains.from_array(xa))
+    K = problem.gain(xa)
+    return LinearController(K[:, :3], K[:, 3:])
+
+
+def screen_starts(
+    model: Model, problem: MBCProblem | LQRProblem, starts: list[StartResult], cfg: ScreenConfig
+) -> ScreenResult:
+    """Run every feasible, stable start's gains on the nonlinear plant (see :class:`ScreenConfig`)."""
+    from orthosis_cli.sim.viability import ViabilityConfig, compute_cells, initial_states
+
+    knee, hip = np.array(cfg.knee_deg), np.array(cfg.hip_deg)
+    X0 = initial_states(model, knee, hip)
+    for k, h, q1 in zip(cfg.knee_deg, cfg.hip_deg, X0[:, 0], strict=True):
+        if math.isnan(q1):
+            raise ConfigError(f"screen: knee {k:g} deg, hip {h:g} deg has no balanced ankle angle (Eq. 21)")
+    vcfg = ViabilityConfig(duration_s=cfg.duration_s, plant=cfg.plant, thresholds=cfg.thresholds)
+    n, m = len(starts), knee.size
+    outcome = np.full((n, m), NOT_SCREENED, dtype=np.int8)
+    fields = {k: np.full((n, m), np.nan) for k in ("peak_torque_nm", "settling_time_s", "zmp_min_m", "zmp_max_m")}
+    accept = [SCREEN_OUTCOMES.index(a) for a in cfg.accept]
+    passed = np.zeros(n, dtype=bool)
+    for s in starts:
+        if not s.feasible:
+            continue
+        cells = compute_cells(model, controller_of(model, problem, s.x), vcfg, knee, hip)
+        outcome[s.index] = cells["outcome"]
+        for name, v in fields.items():
+            v[s.index] = cells[name]
+        ok = bool(np.isin(cells["outcome"], accept).all())
+        if cfg.max_peak_torque_nm is not None:
+            ok = ok and bool(np.all(cells["peak_torque_nm"] <= cfg.max_peak_torque_nm))
+        passed[s.index] = ok
+    return ScreenResult(outcome=outcome, passed=passed, **fields)
+
+
 # -- the whole synthesis --------------------------------------------------------------
 
 
@@ -443,6 +589,7 @@ class SynthesisResult:
     #: LQR only: the chosen weights
     Q: Array | None = None
     R: Array | None = None
+    screen: ScreenResult | None = None
 
     @property
     def chosen_start(self) -> StartResult:
@@ -485,10 +632,28 @@ class SynthesisResult:
             "wall_time_s": self.wall_time_s,
             "executor": self.executor,
             "model_sha256": self.model_sha256,
+            "screen": self.screen_summary(),
+        }
+
+    def screen_summary(self) -> dict[str, Any] | None:
+        """The screen's verdict on the chosen start and on the lowest-J start (None when it did not run)."""
+        if self.screen is None:
+            return None
+        low = select(self.starts, "lowest-J")
+        sc = self.cfg.screen
+        return {
+            "initial_conditions_deg": sc.initial_conditions,
+            "accept": list(sc.accept),
+            "max_peak_torque_nm": sc.max_peak_torque_nm,
+            "screened": int(np.sum(self.screen.outcome[:, 0] != NOT_SCREENED)),
+            "passed": int(self.screen.passed.sum()),
+            "counts": self.screen.describe_counts(),
+            "chosen": self.screen.of_start(self.chosen_index),
+            "lowest_J": {"start": low, "J": self.starts[low].J, **self.screen.of_start(low)},
         }
 
 
-def select(starts: list[StartResult], rule: str) -> int:
+def select(starts: list[StartResult], rule: str, screen: ScreenResult | None = None) -> int:
     """Index of the chosen start under a selection rule (ties: the lowest index)."""
     if rule == "lowest-J":
         pool = starts
@@ -496,6 +661,16 @@ def select(starts: list[StartResult], rule: str) -> int:
         pool = [s for s in starts if s.feasible]
         if not pool:
             raise SynthesisError("selection lowest-J-stable-feasible: no start ended feasible and stable")
+    elif rule == "lowest-J-screened":
+        if screen is None:
+            raise SynthesisError("selection lowest-J-screened: the screen did not run (screen.enabled: false)")
+        pool = [s for s in starts if s.feasible and screen.passed[s.index]]
+        if not pool:
+            raise SynthesisError(
+                f"selection lowest-J-screened: none of the {len(starts)} starts passed the screen "
+                f"({screen.describe_counts()}); relax screen.accept or screen.max_peak_torque_nm, "
+                "or run more starts"
+            )
     else:
         raise SynthesisError(f"selection: expected one of {', '.join(SELECTION_RULES)}, got {rule!r}")
     return min(pool, key=lambda s: (s.J, s.index)).index
@@ -544,7 +719,8 @@ def synthesize(
             progress(done, len(tasks), best)
     starts = [r for r in results if r is not None]
     assert len(starts) == len(tasks)
-    idx = select(starts, cfg.selection)
+    screen = screen_starts(model, problem, starts, cfg.screen) if cfg.screen.enabled else None
+    idx = select(starts, cfg.selection, screen)
     x = starts[idx].x
     ev = problem.evaluate(x)
     Q = R = None
@@ -576,6 +752,7 @@ def synthesize(
         executor=getattr(ex, "description", type(ex).__name__),
         Q=Q,
         R=R,
+        screen=screen,
     )
 
 
@@ -673,5 +850,18 @@ def write_result(
         s["iterations"] = np.array([r.iterations for r in starts], dtype=np.int64)
         s["evaluations"] = np.array([r.evaluations for r in starts], dtype=np.int64)
         s["feasible"] = np.array([r.feasible for r in starts], dtype=bool)
+        if result.screen is not None:
+            sc = result.cfg.screen
+            scr = s.create_group("screen")
+            scr.attrs["description"] = (
+                "each feasible, stable start's gains on the nonlinear plant from each initial condition "
+                "(columns); outcome codes index outcome_names, -1 = not screened"
+            )
+            scr.attrs["outcome_names"] = ",".join(SCREEN_OUTCOMES)
+            scr.attrs["initial_conditions_deg"] = np.array(sc.initial_conditions)
+            scr.attrs["accept"] = ",".join(sc.accept)
+            for name in ("outcome", "peak_torque_nm", "settling_time_s", "zmp_min_m", "zmp_max_m", "passed"):
+                scr[name] = getattr(result.screen, name)
+            g.attrs["screen_passed"] = bool(result.screen.passed[result.chosen_index])
         tmp_yaml.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), encoding="utf-8")
     return out_p, yaml_p
