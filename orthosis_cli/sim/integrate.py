@@ -503,7 +503,9 @@ def run_cells(
                 ):
                     stopped = step
                     break
-            # RK4 stage 1 reuses the sample's evaluation
+            # RK4 stage 1 reuses the sample's evaluation.  The stages are written out here rather
+            # than shared with step_held: calling a shared helper (inlined or not) measured 15-20%
+            # slower per cell, and this loop is the viability map's whole cost.
             for j in range(3):
                 k1[j] = x[3 + j]
                 k1[3 + j] = o[j]
