@@ -81,6 +81,17 @@ class SerialExecutor(_Base):
             yield i, fn(item)
 
 
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C reaches the whole process group, but only the parent acts on it.
+
+    A worker interrupted while idle would die and break the pool; the parent
+    instead stops at a safe point and shuts the pool down.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class LocalExecutor(_Base):
     """A pool of local worker processes; at most ``2 * workers`` tasks are in flight."""
 
@@ -91,7 +102,9 @@ class LocalExecutor(_Base):
         self.description = f"{workers} local processes"
         single_threaded_blas()  # inherited by the spawned workers
         # spawn: workers never inherit locks or open HDF5 handles from the parent
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        self._pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint
+        )
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
         pending: dict[Future[R], int] = {}

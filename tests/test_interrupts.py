@@ -7,8 +7,10 @@ import os
 import signal
 import threading
 from pathlib import Path
+from typing import Any
 
 import h5py
+import numpy as np
 import pytest
 from rig_support import IDEAL, ideal_config
 
@@ -71,3 +73,38 @@ def test_a_signal_during_a_rig_run_keeps_the_data_and_disables_the_device(
     commands = [e["name"] for e in host_events if e["source"] == "host" and e["kind"] == "command"]
     assert commands[-1] == "disable"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_sigterm_during_a_viability_map_keeps_the_finished_chunks_for_resume(
+    model: Model, paper_dir: Path, tmp_path: Path
+) -> None:
+    from dataclasses import replace
+
+    from orthosis_cli.artefacts import Provenance
+    from orthosis_cli.config import dump_yaml
+    from orthosis_cli.sim import viability as vb
+
+    cfg = replace(vb.ViabilityConfig(), grid=replace(vb.GridConfig(), knee_points=25, hip_points=25), chunk_cells=16)
+    ctrl = load_controller(paper_dir / "mbc.yaml", model)
+    yaml_text = (paper_dir / "mbc.yaml").read_text()
+    prov = Provenance(kind=vb.VIABILITY_KIND, config_yaml=dump_yaml(cfg))
+    out = tmp_path / "map.h5"
+    vb.compute_cells(model, ctrl, cfg, np.array([-10.0]), np.array([10.0]))  # compile before the clock starts
+    timer = threading.Timer(0.4, os.kill, (os.getpid(), signal.SIGTERM))
+    timer.start()
+    try:
+        with pytest.raises(InterruptedRunError, match=r"chunks kept in .*--resume") as info:
+            vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text)
+    finally:
+        timer.cancel()
+    assert info.value.exit_code == 143
+    with h5py.File(vb.partial_path(out)) as fh:
+        done = int(fh["chunk_done"][()].sum())
+    assert 0 < done < _n_chunks(cfg)
+    r = vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, resume=True)
+    assert r.chunks_run == _n_chunks(cfg) - done and out.exists()
+
+
+def _n_chunks(cfg: Any) -> int:
+    g = cfg.grid
+    return -(-(g.knee_points * g.hip_points) // cfg.chunk_cells)

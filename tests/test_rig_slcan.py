@@ -183,6 +183,9 @@ def test_ctrl_c_keeps_the_data_recorded_so_far(server: Server, paper_dir: Path, 
     _, err = host.communicate(timeout=20)
     assert host.returncode == 130, err
     assert "interrupted" in err
+    # the host disabled the device on its way out: ready again, with no host-lost fault
+    after = server.wait_for(lambda e: e.get("kind") in ("state", "fault"), 5.0)
+    assert (after["kind"], after["name"]) == ("state", "ready"), after
     with h5py.File(out) as fh:
         assert not fh.attrs["complete"]
         assert fh["host/t_s"].shape[0] > 100

@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 from orthosis_cli.config import FieldError, dump_yaml, positive, require
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError, InterruptedRunError, OutputExistsError
+from orthosis_cli.interrupts import deferred_interrupts
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.sim import integrate
@@ -478,7 +479,7 @@ def run(
     finished = 0
     if progress is not None:
         progress(n_done_before, len(mine))
-    with h5py.File(part, "r+") as fh:
+    with h5py.File(part, "r+") as fh, deferred_interrupts() as stop:
         try:
             for _, (c, cells) in ex.imap_unordered(run_chunk, tasks):
                 start = c * C
@@ -491,11 +492,15 @@ def run(
                     progress(n_done_before + finished, len(mine))
                 if stop_after is not None and finished >= stop_after and finished < len(todo):
                     raise KeyboardInterrupt
+                if finished < len(todo):
+                    stop.check()  # Ctrl-C / SIGTERM: stop between chunks, every finished chunk kept
         except KeyboardInterrupt:
             kept = n_done_before + finished
-            raise InterruptedRunError(
+            err = InterruptedRunError(
                 f"interrupted: {kept} of {len(mine)} chunks kept in {part}; rerun with --resume to continue"
-            ) from None
+            )
+            err.exit_code = stop.exit_code
+            raise err from None
         fr = _write_fractions(fh)
         fh.attrs["complete"] = True
     if out.exists() and overwrite:
