@@ -31,6 +31,11 @@ class StopRequest:
     def is_set(self) -> bool:
         return self._event.is_set()
 
+    @property
+    def event(self) -> threading.Event:
+        """The underlying event, for loops that wait on one (``Device.serve_forever``)."""
+        return self._event
+
     def check(self) -> None:
         """Raise ``KeyboardInterrupt`` here, at the caller's safe point, if a stop was asked for."""
         if self._event.is_set():

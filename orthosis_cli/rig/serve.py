@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import signal
 import sys
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from orthosis_cli.errors import ConfigError
+from orthosis_cli.interrupts import StopRequest, deferred_interrupts
 
 
 def _emit(obj: dict[str, Any]) -> None:
@@ -29,6 +28,25 @@ def serve(
     channel: str | None,
     truth_out: Path | None = None,
     overwrite: bool = False,
+) -> None:
+    """Serve the device until SIGTERM or Ctrl-C, which end the loop between ticks (stats always emitted)."""
+    # installed first, so that a signal during set-up stops the device as soon as it starts
+    with deferred_interrupts() as stop:
+        _serve(experiment, model_path, config, truth_path, sets, seed, transport, channel, truth_out, overwrite, stop)
+
+
+def _serve(
+    experiment: str,
+    model_path: Path | None,
+    config: Path | None,
+    truth_path: Path | None,
+    sets: Sequence[str],
+    seed: int | None,
+    transport: str,
+    channel: str | None,
+    truth_out: Path | None,
+    overwrite: bool,
+    stop: StopRequest,
 ) -> None:
     from orthosis_cli.api import load_model
     from orthosis_cli.model import Model
@@ -54,13 +72,6 @@ def serve(
     else:
         bus = open_bus("socketcan", channel)
         _emit({"socketcan": channel or "vcan0", "experiment": experiment, "timing": cfg.timing})
-    stop = threading.Event()
-
-    def _stop(signum: int, frame: Any) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGTERM, _stop)
-    signal.signal(signal.SIGINT, _stop)
     rec = None
     if truth_out is not None:
         from orthosis_cli import artefacts
@@ -89,7 +100,7 @@ def serve(
 
     device = make_device(bus, cfg, truth, model, experiment, on_event=on_event, on_tick=on_tick)
     try:
-        device.serve_forever(stop)
+        device.serve_forever(stop.event)
     finally:
         stats = {
             "stats": device.stats.as_dict(),
