@@ -278,6 +278,7 @@ class Device:
             ext = np.zeros((2, 3))
             ext[:, 0] = self.bench_moment
         applied_sum = np.zeros((2, 2))
+        zmp = np.full(2, np.nan)
         if self.held:
             applied_sum[:] = 0.0
             self.qdd = np.zeros((2, 3))
@@ -288,16 +289,16 @@ class Device:
                 self.q, self.qd = self.legs.rk4(self.q, self.qd, ua, h, ext)
             self.applied = applied_sum / self.cfg.substeps
             if self.fixture == "standing":
-                self.qdd, zmp_now = self.legs.accel_and_zmp(self.q, self.qd, self.applied)
+                self.qdd, zmp = self.legs.accel_and_zmp(self.q, self.qd, self.applied)
             else:
                 self.qdd = self.legs.accel(self.q, self.qd, self.applied, ext)
         if self.held:
             self.applied = np.zeros((2, 2))
         self.guard.account(self.applied)
         self.t += self.dt
-        zmp = np.full(2, np.nan)
         if self.fixture == "standing":
-            zmp = self.legs.zmp(self.q, self.qd, self.qdd) if self.held else zmp_now
+            if self.held:
+                zmp = self.legs.zmp(self.q, self.qd, self.qdd)
             inside = self.legs.in_support(zmp)
             if not np.all(inside) and not self.held:
                 self.zmp_exits += 1
