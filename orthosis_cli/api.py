@@ -36,7 +36,7 @@ def save_model(model: Model, path: str | Path, prov: artefacts.Provenance, overw
     """Write a model as YAML (hand-editable) or HDF5, by the suffix of ``path``."""
     p = Path(path)
     body = config.to_mapping(model.params)
-    if artefacts.is_hdf5(p):
+    if artefacts.has_hdf5_suffix(p):
         import numpy as np
 
         with artefacts.write_h5(p, prov, overwrite) as fh:

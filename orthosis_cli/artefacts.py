@@ -30,7 +30,7 @@ from typing import Any
 import yaml
 
 from orthosis_cli import __version__
-from orthosis_cli.errors import ArtefactError, ConfigError, OutputExistsError
+from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
 
 SCHEMA_VERSION = 1
 
@@ -54,9 +54,14 @@ YAML_SUFFIXES = (".yaml", ".yml")
 
 def sha256_file(path: str | Path) -> str:
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except FileNotFoundError:
+        raise InputNotFoundError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a file") from None
     return h.hexdigest()
 
 
@@ -104,9 +109,28 @@ class Provenance:
         return {"kind": self.kind, "schema_version": self.schema_version, "provenance": prov}
 
 
-def check_output(path: str | Path, overwrite: bool) -> Path:
-    """Refuse an existing output unless ``overwrite``; make sure the folder exists."""
+#: what matplotlib's default backends write (``FigureCanvasBase.get_supported_filetypes``)
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".pgf")
+_FORMATS = {
+    "hdf5": ("an HDF5 file", HDF5_SUFFIXES),
+    "yaml": ("a YAML file", YAML_SUFFIXES),
+    "figure": ("a figure", FIGURE_SUFFIXES),
+}
+
+
+def check_output(path: str | Path, overwrite: bool, formats: Sequence[str] = (), option: str = "--out") -> Path:
+    """Refuse an existing output unless ``overwrite``; make sure the folder exists.
+
+    With ``formats`` (names of :data:`_FORMATS`), the suffix must be one that the
+    writer really produces: an HDF5 file named ``x.yaml`` would be written fine
+    and then be unreadable by every command that trusts the suffix.
+    """
     p = Path(path)
+    if formats:
+        allowed = [sfx for f in formats for sfx in _FORMATS[f][1]]
+        if p.suffix.lower() not in allowed:
+            what = " or ".join(_FORMATS[f][0] for f in formats)
+            raise ConfigError(f"{p}: {option} must be {what} ({', '.join(allowed)})")
     if p.exists() and not overwrite:
         raise OutputExistsError(f"{p}: output exists (pass --overwrite to replace it)")
     if not p.parent.exists():
@@ -114,11 +138,13 @@ def check_output(path: str | Path, overwrite: bool) -> Path:
     return p
 
 
-def check_outputs(overwrite: bool, *paths: str | Path | None) -> None:
-    """:func:`check_output` for each given path (``None`` entries, e.g. an absent ``--plot``, are skipped)."""
-    for p in paths:
-        if p is not None:
-            check_output(p, overwrite)
+def check_outputs(
+    overwrite: bool, out: str | Path, plot: str | Path | None = None, out_formats: Sequence[str] = ("hdf5",)
+) -> None:
+    """Check ``--out`` (of ``out_formats``) and an optional ``--plot`` figure before any work."""
+    check_output(out, overwrite, out_formats)
+    if plot is not None:
+        check_output(plot, overwrite, ("figure",), option="--plot")
 
 
 @contextlib.contextmanager
@@ -166,8 +192,21 @@ def write_yaml_artefact(path: str | Path, prov: Provenance, body: dict[str, Any]
     return write_text(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), overwrite)
 
 
-def is_hdf5(path: str | Path) -> bool:
+#: the HDF5 format signature (at offset 0 for every file h5py writes without a user block)
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def has_hdf5_suffix(path: str | Path) -> bool:
     return Path(path).suffix.lower() in HDF5_SUFFIXES
+
+
+def is_hdf5(path: str | Path) -> bool:
+    """Whether to read ``path`` as HDF5: by its signature when it can be read, else by its suffix."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE
+    except OSError:
+        return has_hdf5_suffix(path)
 
 
 def _check_kind(path: Path, found: str | None, version: Any, expected: str | Sequence[str] | None) -> None:
@@ -190,7 +229,7 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
 
     p = Path(path)
     if not p.exists():
-        raise ArtefactError(f"{p}: file not found")
+        raise InputNotFoundError(f"{p}: file not found")
     try:
         fh = h5py.File(p, "r")
     except OSError:

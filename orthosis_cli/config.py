@@ -22,7 +22,7 @@ from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
-from orthosis_cli.errors import ConfigError
+from orthosis_cli.errors import ConfigError, InputNotFoundError
 
 T = TypeVar("T")
 
@@ -60,7 +60,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{p}: file not found") from None
+        raise InputNotFoundError(f"{p}: file not found") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p}: not a text file; expected YAML (or an HDF5 artefact)") from None
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
     try:

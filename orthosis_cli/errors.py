@@ -22,6 +22,10 @@ class ConfigError(OrthosisError, ValueError):
     exit_code = 2
 
 
+class InputNotFoundError(ConfigError, FileNotFoundError):
+    """An input file (config, artefact or dataset) does not exist: exit 2, whatever its type."""
+
+
 class ArtefactError(OrthosisError, ValueError):
     """An artefact is of the wrong kind, schema version, or is damaged."""
 

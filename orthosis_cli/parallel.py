@@ -147,6 +147,10 @@ class DaskExecutor(_Base):
             self._client = Client(address, timeout="10s")
         except OSError as exc:
             raise ConfigError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+        except ValueError as exc:  # distributed's parse_address: "missing port number in address" ...
+            raise ConfigError(
+                f"--dask {address}: expected a scheduler address such as tcp://host:8786 ({exc})"
+            ) from None
         info = self._client.scheduler_info()
         nthreads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
         self.workers = max(1, nthreads)

@@ -158,3 +158,87 @@ def test_assembled_hdf5_carries_provenance(tmp_path: Path, paper_dir: Path) -> N
     res = runner.invoke(app, ["info", str(out)])
     assert res.exit_code == 0
     assert "orthosis/model" in res.stdout and "sha256" in res.stdout
+
+
+# -- outputs checked before any work; inputs recognised by content --------------------------------
+
+
+def _sim(paper: Path, out: Path, *extra: str) -> object:
+    model, ctrl = str(paper / "model.yaml"), str(paper / "mbc.yaml")
+    return runner.invoke(app, ["simulate", "--model", model, "--controller", ctrl, "--out", str(out), *extra])
+
+
+@pytest.mark.parametrize("name", ["traj.yaml", "traj.txt"])
+def test_an_out_suffix_the_command_does_not_write_is_refused(tmp_path: Path, paper_dir: Path, name: str) -> None:
+    res = _sim(paper_dir, tmp_path / name)
+    assert res.exit_code == 2
+    assert f"{name}: --out must be an HDF5 file (.h5, .hdf5)" in res.output
+    assert not (tmp_path / name).exists()
+
+
+def test_identify_refuses_a_yaml_out_it_would_fill_with_hdf5(tmp_path: Path) -> None:
+    data = Path(__file__).resolve().parent.parent / "datasets" / "ankle_load.h5"
+    res = runner.invoke(app, ["identify-ankle", "--data", str(data), "--out", str(tmp_path / "ankle.yaml")])
+    assert res.exit_code == 2 and "--out must be an HDF5 file" in res.output
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("plot", "message"),
+    [("nodir/f.png", "output folder"), ("f.xyz", "--plot must be a figure (.png, .pdf")],
+)
+def test_a_bad_plot_path_is_refused_before_the_output_is_written(
+    tmp_path: Path, paper_dir: Path, plot: str, message: str
+) -> None:
+    res = _sim(paper_dir, tmp_path / "x.h5", "--plot", str(tmp_path / plot))
+    assert res.exit_code == 2 and message in res.output
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_compare_without_plot_is_refused(tmp_path: Path, paper_dir: Path) -> None:
+    res = _sim(paper_dir, tmp_path / "x.h5", "--compare")
+    assert res.exit_code == 2 and "--compare" in res.output and "needs --plot" in res.output
+
+
+def test_a_binary_file_given_where_yaml_is_read_is_one_clear_line(tmp_path: Path, paper_dir: Path) -> None:
+    png = tmp_path / "fig.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)))
+    res = runner.invoke(app, ["analyze", "--model", str(png), "--controller", str(paper_dir / "mbc.yaml")])
+    assert res.exit_code == 2
+    assert "fig.png: not a text file; expected YAML (or an HDF5 artefact)" in res.output
+    assert "internal error" not in res.output
+
+
+def test_an_hdf5_artefact_is_read_as_hdf5_whatever_its_name(tmp_path: Path, paper_dir: Path) -> None:
+    h5 = tmp_path / "model.h5"
+    assert _assemble(paper_dir, h5).exit_code == 0  # type: ignore[attr-defined]
+    renamed = tmp_path / "model_without_suffix"
+    h5.rename(renamed)
+    res = runner.invoke(app, ["analyze", "--model", str(renamed), "--controller", str(paper_dir / "mbc.yaml")])
+    assert res.exit_code == 0, res.output
+
+
+@pytest.mark.parametrize("name", ["missing.yaml", "missing.h5", "missing.csv"])
+def test_a_missing_input_exits_2_whatever_its_type(tmp_path: Path, paper_dir: Path, name: str) -> None:
+    gone = str(tmp_path / name)
+    if name.endswith(".csv"):
+        args = ["identify-ankle", "--data", gone, "--out", str(tmp_path / "a.h5")]
+    else:
+        args = ["analyze", "--model", gone, "--controller", str(paper_dir / "mbc.yaml")]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2 and f"{gone}: file not found" in res.output
+
+
+def test_merge_of_a_missing_shard_names_it(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["merge", str(tmp_path / "s1.h5"), "--out", str(tmp_path / "m.h5")])
+    assert res.exit_code == 2 and "s1.h5: file not found" in res.output
+
+
+def test_a_malformed_dask_address_is_a_usage_error(tmp_path: Path, paper_dir: Path) -> None:
+    pytest.importorskip("distributed", reason="dask.distributed is in the [cluster] extra")
+    res = runner.invoke(
+        app,
+        ["synthesize", "--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--out", str(tmp_path / "g.h5"),
+         "--dask", "notanaddress"],
+    )  # fmt: skip
+    assert res.exit_code == 2 and "--dask notanaddress: expected a scheduler address" in res.output

@@ -48,7 +48,7 @@ def main(
         )
 
         cfg = load(AssembleConfig, config, overrides(set_))
-        artefacts.check_output(out, overwrite)
+        artefacts.check_outputs(overwrite, out, out_formats=("hdf5", "yaml"))
         model = assemble(
             read_params(ShankParams, shank),
             read_params(ThighTorsoParams, thigh_torso),

@@ -23,6 +23,7 @@ def main(
         from orthosis_cli import artefacts
         from orthosis_cli.sim import viability as vb
 
+        artefacts.check_outputs(overwrite, out, plot)
         prov = artefacts.Provenance.for_inputs(vb.VIABILITY_KIND, list(shards))
         res = vb.merge(shards, out, prov, overwrite)
         if plot is not None:

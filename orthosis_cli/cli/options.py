@@ -71,7 +71,8 @@ def cli_errors(debug: bool) -> Iterator[None]:
     except Exception as exc:  # a bug: still one line unless debugging
         if debug:
             traceback.print_exc()
-        typer.echo(f"error: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", err=True)
+        hint = "" if debug else " (run with --debug for the traceback)"
+        typer.echo(f"error: internal error: {type(exc).__name__}: {exc}{hint}", err=True)
         raise typer.Exit(70) from None
 
 

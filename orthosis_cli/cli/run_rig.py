@@ -58,6 +58,7 @@ def main(
     --plot draws Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (the identification datasets).
     """
     with cli_errors(debug):
+        from orthosis_cli import artefacts
         from orthosis_cli.api import load_model
         from orthosis_cli.control.controllers import load_controller
         from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
@@ -68,6 +69,7 @@ def main(
         check_choice("--experiment", experiment, EXPERIMENTS)
         check_choice("--transport", transport, TRANSPORTS)
         cfg, tr = load_rig_configs(config, truth, overrides(set_), seed)
+        artefacts.check_outputs(overwrite, out, plot)
         m = load_model(model)
         ctrl = load_controller(controller, m) if controller is not None else None
         spec = RigRunSpec(experiment=experiment, transport=transport, channel=channel, bitrate=bitrate)  # type: ignore[arg-type]

@@ -44,10 +44,13 @@ def main(
         from orthosis_cli.api import load_model
         from orthosis_cli.config import dump_yaml, load
         from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
+        from orthosis_cli.errors import ConfigError
         from orthosis_cli.sim.simulate import TRAJECTORY_KIND, SimulateConfig, simulate, write_trajectory
 
         cfg = load(SimulateConfig, config, overrides(set_))
-        artefacts.check_output(out, overwrite)
+        if compare and plot is None:
+            raise ConfigError("--compare overlays the linearisation on the figure: it needs --plot")
+        artefacts.check_outputs(overwrite, out, plot)
         if plot is not None:
             from orthosis_cli import plots
 

@@ -66,7 +66,7 @@ def main(
             model_overrides=mo,
             controller_spec=spec_to_mapping(spec),
         )
-        artefacts.check_output(out, overwrite)  # before connecting to workers or a cluster
+        artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
         if plot is not None:
             from orthosis_cli import plots
 

@@ -769,7 +769,7 @@ def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: boo
     from orthosis_cli import artefacts
 
     out_p = Path(out)
-    if not artefacts.is_hdf5(out_p):
+    if not artefacts.has_hdf5_suffix(out_p):
         raise ConfigError(f"{out_p}: --out must be an HDF5 file (.h5); the YAML copy goes to --yaml-out")
     yaml_p = Path(yaml_out) if yaml_out is not None else yaml_path_for(out_p)
     if yaml_p.suffix.lower() not in artefacts.YAML_SUFFIXES:

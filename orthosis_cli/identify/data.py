@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.errors import DataError
+from orthosis_cli.errors import DataError, InputNotFoundError
 
 Array = NDArray[Any]
 
@@ -123,9 +123,12 @@ def _is_csv(path: Path) -> bool:
 def _read_csv(path: Path, experiment: str) -> dict[str, Array]:
     required, optional = CSV_COLUMNS[experiment]
     if not path.exists():
-        raise DataError(f"{path}: file not found")
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
+        raise InputNotFoundError(f"{path}: file not found")
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except UnicodeDecodeError:
+        raise DataError(f"{path}: not a text file; expected CSV") from None
     if not rows:
         raise DataError(f"{path}: empty CSV file (a header row {','.join(required)} is required)")
     header = [h.strip() for h in rows[0]]

@@ -97,7 +97,7 @@ def _run_rig(
     if spec.experiment == "crouch-to-stand" and controller is None:
         raise ConfigError("crouch-to-stand: --controller is required")
     out = Path(out)
-    artefacts.check_output(out, overwrite)
+    artefacts.check_output(out, overwrite, ("hdf5",))
     config_yaml = "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth)
     in_process = spec.transport == "virtual"
     channel = spec.channel or f"orthosis-rig-{uuid.uuid4().hex[:8]}"
