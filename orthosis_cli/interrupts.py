@@ -17,6 +17,15 @@ from contextlib import contextmanager
 from types import FrameType
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that ``finally`` blocks and context managers run; exit code 143."""
+
+
+def raise_terminated(signum: int, frame: FrameType | None) -> None:
+    """A SIGTERM handler for the CLI's main thread."""
+    raise Terminated
+
+
 class StopRequest:
     """Set by a signal handler, polled by the loop it stops."""
 

@@ -108,3 +108,48 @@ def test_sigterm_during_a_viability_map_keeps_the_finished_chunks_for_resume(
 def _n_chunks(cfg: Any) -> int:
     g = cfg.grid
     return -(-(g.knee_points * g.hip_points) // cfg.chunk_cells)
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_text()
+    except OSError:  # gone meanwhile
+        return ""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
+def test_sigterm_stops_synthesize_and_its_worker_processes(paper_dir: Path, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "g.h5"
+    cmd = [sys.executable, "-m", "orthosis_cli", "synthesize", "--model", str(paper_dir / "model.yaml"),
+           "--type", "mbc", "--workers", "2", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    workers: list[int] = []
+    while time.monotonic() < deadline and len(workers) < 2:  # the pool is up
+        time.sleep(0.2)
+        workers = [k for k in _children(proc.pid) if "spawn_main" in _cmdline(k)]
+    assert len(workers) >= 2, "the worker pool never started"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "error: interrupted" in err
+    assert not out.exists() and not out.with_suffix(".yaml").exists()
+    time.sleep(0.5)
+    assert [w for w in workers if Path(f"/proc/{w}").exists()] == []

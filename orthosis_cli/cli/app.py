@@ -65,10 +65,14 @@ app.command("synthesize")(synthesize.main)
 def main() -> None:
     import signal
 
+    from orthosis_cli.interrupts import raise_terminated
     from orthosis_cli.parallel import single_threaded_blas
 
     single_threaded_blas()  # before numpy is imported by any command
     # behave like other Unix tools in a pipeline (`orthosis info f.h5 | head`): die quietly on a closed pipe
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    # SIGTERM (a batch scheduler's time limit, `kill`) unwinds like Ctrl-C, so worker pools are shut
+    # down and temporary files removed; the long loops take it at a safe point (interrupts.py)
+    signal.signal(signal.SIGTERM, raise_terminated)
     app()

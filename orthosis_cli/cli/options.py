@@ -13,6 +13,7 @@ from typing import Annotated, Any, Optional
 import typer
 
 from orthosis_cli.errors import OrthosisError
+from orthosis_cli.interrupts import Terminated
 
 ConfigOpt = Annotated[
     Optional[Path], typer.Option("--config", "-c", help="YAML config for this command (defaults if omitted).")
@@ -63,9 +64,9 @@ def cli_errors(debug: bool) -> Iterator[None]:
             traceback.print_exc()
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(exc.exit_code) from None
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         typer.echo("error: interrupted", err=True)
-        raise typer.Exit(130) from None
+        raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     except (typer.Exit, typer.Abort):
         raise
     except Exception as exc:  # a bug: still one line unless debugging
