@@ -68,3 +68,41 @@ def test_run_rig_ankle_load_writes_a_dataset_and_its_figure(paper_dir: Path, tmp
     with h5py.File(out) as fh:
         assert fh.attrs["kind"] == "orthosis/dataset" and fh.attrs["seed"] == 7
         assert fh["moment_nm"].shape == (5,)  # the unloaded point + 2 levels in each direction
+
+
+def test_a_run_in_which_the_device_faulted_exits_8_and_names_the_fault(paper_dir: Path, tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "run.h5"
+    args = ["run-rig", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+    args += [
+        "-e",
+        "crouch-to-stand",
+        "--out",
+        str(out),
+        "--json",
+        "--set",
+        "experiments.crouch_to_stand.duration_s=1.0",
+    ]
+    res = runner.invoke(app, [*args, "--set", "faults.estop_at_s=0.3"])
+    assert res.exit_code == 8, res.output
+    assert "the device faulted (estop at" in res.stderr
+    summary = json.loads(res.stdout)  # the summary still comes first, complete
+    assert [f["faults"] for f in summary["faults"]] == [["estop"]]
+    with h5py.File(out) as fh:
+        assert fh.attrs["complete"]  # the run itself is whole
+    ok = runner.invoke(app, [*args, "--out", str(tmp_path / "ok.h5")])
+    assert ok.exit_code == 0, ok.output
+    assert json.loads(ok.stdout)["faults"] == []
+
+
+def test_a_fault_latched_before_the_run_and_reset_at_bring_up_is_not_the_runs_fault() -> None:
+    from orthosis_cli.rig.run import faults_seen
+
+    def state(name: str, detail: str = "", t: float = 0.0) -> dict[str, object]:
+        return {"kind": "state", "name": name, "detail": detail, "t_s": t, "tick": int(t * 500)}
+
+    latched = [state("safe-off", "host_lost"), state("ready", t=0.01), state("enabled", t=0.2)]
+    assert faults_seen(latched) == []
+    later = [*latched, state("fault", "joint_limit", 1.0), state("safe-off", "joint_limit", 1.002)]
+    assert faults_seen(later) == [{"t_s": 1.0, "tick": 500, "state": "fault", "faults": ["joint_limit"]}]

@@ -61,6 +61,7 @@ def main(
         from orthosis_cli import artefacts
         from orthosis_cli.api import load_model
         from orthosis_cli.control.controllers import load_controller
+        from orthosis_cli.errors import RigError
         from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
         from orthosis_cli.rig.experiments import EXPERIMENTS
         from orthosis_cli.rig.run import RigRunSpec, run_rig
@@ -89,6 +90,7 @@ def main(
 
             drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
             summary["plot"] = str(drawn)
+        faulted = summary.get("faults") or []
         if json_:
             emit_json(summary)
         else:
@@ -106,3 +108,8 @@ def main(
                     f"peak torque {met['peak_torque_nm']:.2f} Nm, ZMP [{1000 * met['zmp_min_m']:.0f}, "
                     f"{1000 * met['zmp_max_m']:.0f}] mm, hyperextension {met['peak_knee_hyperextension_deg']:.2f} deg"
                 )
+        if faulted:
+            # the run and its data are complete, but a script must be able to tell that the device faulted
+            what = "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faulted)
+            typer.echo(f"run-rig: the device faulted ({what}); {out} holds the run", err=True)
+            raise typer.Exit(RigError.exit_code)

@@ -170,6 +170,9 @@ def _run_rig(
             "control_rate_hz": cfg.control_rate_hz,
             "host": host.stats.as_dict(),
             "host_e2e": host.proto.stats.as_dict(),
+            # what the host saw: the device's reports over the bus, the same for every transport
+            "host_state": host.state.name.lower() if host.state is not None else None,
+            "faults": faults_seen(host.events),
         }
         if trace is not None:
             summary["trace"] = str(trace.path)
@@ -201,6 +204,23 @@ def _run_rig(
         host_bus.shutdown()
         if device_bus is not None:
             device_bus.shutdown()
+
+
+def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Faults the host saw the device raise after it was enabled (a fault latched from an earlier run
+    and reset during bring-up does not count), each once, from the host's own state events."""
+    out: list[dict[str, Any]] = []
+    enabled = False
+    last = ""
+    for e in events:
+        if e["kind"] != "state":
+            continue
+        enabled = enabled or e["name"] == "enabled"
+        detail = e["detail"] if e["name"] in ("fault", "safe-off") else ""
+        if enabled and detail and detail != last:
+            out.append({"t_s": e["t_s"], "tick": e["tick"], "state": e["name"], "faults": detail.split(",")})
+        last = detail
+    return out
 
 
 def _disable_quietly(host: Host) -> None:
