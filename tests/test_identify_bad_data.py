@@ -148,9 +148,20 @@ def test_ankle_angles_in_degrees_are_caught(tmp_path: Path, good: dict[str, np.n
 
 def test_regressor_without_hip_motion_is_too_ill_conditioned(tmp_path: Path, good: dict[str, np.ndarray]) -> None:
     rows = good["tt"].copy()
-    rows[:, 2] = 0.0  # hip locked: its friction columns vanish
+    rows[:, 2] = 0.3  # hip locked: its velocity columns vanish (to rounding, through the splines)
     src = _csv(tmp_path / "tt.csv", TT_H, rows)
-    _expect_error(tmp_path, ["identify-thigh-torso", "--data", str(src)], src, "too ill-conditioned", "hip_viscous")
+    res = runner.invoke(app, ["identify-thigh-torso", "--data", str(src), "--out", str(tmp_path / "o.h5")])
+    assert res.exit_code == 7
+    line = next(ln for ln in res.output.splitlines() if ln.startswith("error:"))
+    assert str(src) in line and "too ill-conditioned" in line
+    # the message names the terms the locked hip leaves undetermined, and only those
+    import re
+
+    m = re.search(r"\((?:column\(s\) (.+) are zero|least determined: (.+))\); the data", line)
+    assert m is not None, line
+    weak = (m.group(1) or m.group(2)).split(", ")
+    assert "hip_viscous_nm_s_per_rad" in weak and "hip_coulomb_nm" in weak, weak
+    assert not any(w.startswith("knee") for w in weak), weak
 
 
 def test_condition_limit_is_configurable(tmp_path: Path) -> None:

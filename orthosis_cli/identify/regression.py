@@ -60,6 +60,27 @@ def condition_numbers(Y: Array) -> tuple[float, float]:
     return raw, scaled
 
 
+def _weak_terms_hint(Y: Array, names: list[str], max_condition: float) -> str:
+    """Which parameters the data leave undetermined, for the error message.
+
+    Columns that are (numerically) zero are named as such.  Otherwise the right
+    singular vectors of the unit-norm regressor whose singular values fall below
+    the limit are the undetermined combinations; the parameters with a large
+    share in them (|v_i| > 0.3) are named.  A locked joint's columns come out of
+    the splines tiny but not exactly zero, so a relative test is needed.
+    """
+    norms = np.linalg.norm(Y, axis=0)
+    zero = norms <= 1e-9 * max(float(norms.max()), 1e-300)
+    if np.any(zero):
+        return f" (column(s) {', '.join(names[i] for i in np.flatnonzero(zero))} are zero)"
+    _, ss, vt = np.linalg.svd(Y / norms, full_matrices=False)
+    weak = vt[ss < ss[0] / max_condition]
+    if weak.size == 0:
+        return ""
+    involved = np.flatnonzero(np.abs(weak).max(axis=0) > 0.3)
+    return f" (least determined: {', '.join(names[i] for i in involved)})" if involved.size else ""
+
+
 def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_condition: float) -> Fit:
     """Solve u = Y Phi; refuse a regressor whose scaled condition number exceeds ``max_condition``."""
     n, k = Y.shape
@@ -67,9 +88,7 @@ def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_cond
         raise DataError(f"{source}: {n} equations for {k} unknowns; more samples are needed")
     raw, scaled = condition_numbers(Y)
     if not scaled <= max_condition:
-        norms = np.linalg.norm(Y, axis=0)
-        weak = [names[i] for i in np.flatnonzero(norms == 0)]
-        hint = f" (column(s) {', '.join(weak)} are zero)" if weak else ""
+        hint = _weak_terms_hint(Y, names, max_condition)
         raise DataError(
             f"{source}: regressor too ill-conditioned to identify {', '.join(names)}: condition number "
             f"{scaled:.3g} (unit-norm columns) > max_condition = {max_condition:.3g}{hint}; "
