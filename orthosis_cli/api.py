@@ -17,6 +17,7 @@ def read_model_params(path: str | Path, overrides: Sequence[str] = ()) -> ModelP
     """Model parameters from a model YAML (hand-written or written by ``assemble``) or HDF5."""
     p = Path(path)
     data = artefacts.read_body(p, MODEL_KIND, "model_yaml")
+    config.check_override_keys(ModelParams, overrides, "--model-set")
     data = config.apply_overrides(data, overrides, str(p))
     return config.from_mapping(ModelParams, data, str(p))
 

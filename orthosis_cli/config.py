@@ -126,7 +126,7 @@ def _type_name(tp: Any) -> str:
         return "one of " + ", ".join(repr(a) for a in get_args(tp))
     if origin in (list, tuple):
         args = get_args(tp)
-        return f"a list of {_type_name(args[0])}" if args else "a list"
+        return f"a list of {_plural(args[0])}" if args else "a list"
     if tp is type(None):
         return "null"
     if tp is float:
@@ -140,6 +140,15 @@ def _type_name(tp: Any) -> str:
     if dataclasses.is_dataclass(tp):
         return "a mapping"
     return getattr(tp, "__name__", str(tp))
+
+
+def _plural(tp: Any) -> str:
+    names = {float: "numbers", int: "integers", bool: "true/false values", str: "strings"}
+    if tp in names:
+        return str(names[tp])
+    if dataclasses.is_dataclass(tp):
+        return "mappings"
+    return f"items of type {_type_name(tp)}"
 
 
 def _convert(value: Any, tp: Any, where: str) -> Any:
@@ -231,13 +240,55 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str = "<config>"
     return _build(cls, data, f"{source}: ")
 
 
-def load(cls: type[T], path: str | Path | None, overrides: Sequence[str] = (), *, ignore: Sequence[str] = ()) -> T:
+def check_override_keys(cls: type, overrides: Sequence[str], option: str = "--set", shown_prefix: str = "") -> None:
+    """Reject an override whose key is not in ``cls``'s schema, naming the option that gave it.
+
+    Checked before the overrides are merged, so that a typo in ``--set`` is not
+    reported against the config file it would have landed in.
+    """
+    for text in overrides:
+        key, _ = parse_override(text)
+        tp: Any = cls
+        parts = key.split(".")
+        for i, part in enumerate(parts):
+            tp = _unwrap_optional(tp)
+            if tp is Any or get_origin(tp) in (dict, Mapping):
+                break  # free-form below here
+            if not (dataclasses.is_dataclass(tp) and isinstance(tp, type)):
+                raise ConfigError(f"{option} {shown_prefix}{key}: {'.'.join(parts[:i])!r} is not a section")
+            names = sorted(f.name for f in dataclasses.fields(tp) if f.init)
+            if part not in names:
+                where = f"{shown_prefix}{'.'.join(parts[: i + 1])}"
+                raise ConfigError(f"{option} {where}: unknown key (expected one of: {', '.join(names)})")
+            tp = get_type_hints(tp)[part]
+
+
+def _unwrap_optional(tp: Any) -> Any:
+    if get_origin(tp) in (Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return args[0]
+    return tp
+
+
+def load(
+    cls: type[T],
+    path: str | Path | None,
+    overrides: Sequence[str] = (),
+    *,
+    ignore: Sequence[str] = (),
+    option: str = "--set",
+    shown_prefix: str = "",
+) -> T:
     """Load ``cls`` from a YAML file (or defaults when ``path`` is None).
 
     ``ignore`` lists top-level keys that are not part of the schema (for example
-    ``kind`` and ``schema_version`` of hand-editable artefacts).
+    ``kind`` and ``schema_version`` of hand-editable artefacts).  Errors in an
+    override name ``option`` and the key as the user typed it (``shown_prefix``
+    + key).
     """
-    source = str(path) if path is not None else "--set"
+    check_override_keys(cls, overrides, option, shown_prefix)
+    source = str(path) if path is not None else option
     data = read_yaml(path) if path is not None else {}
     data = {k: v for k, v in data.items() if k not in ignore}
     data = apply_overrides(data, overrides, source)

@@ -242,3 +242,30 @@ def test_a_malformed_dask_address_is_a_usage_error(tmp_path: Path, paper_dir: Pa
          "--dask", "notanaddress"],
     )  # fmt: skip
     assert res.exit_code == 2 and "--dask notanaddress: expected a scheduler address" in res.output
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["-c", "simulate.yaml", "--set", "initial.knee_dg=1"], "--set initial.knee_dg: unknown key (expected one of"),
+        (["--model-set", "assumptions.supported_mas_kg=3"], "--model-set assumptions.supported_mas_kg: unknown key"),
+        (["--set", "duration_s.x=3"], "--set duration_s.x: 'duration_s' is not a section"),
+        (["-c", "simulate.yaml", "--set", "initial.velocities_deg_s=1"], "expected a list of numbers, got 1"),
+    ],
+)
+def test_a_bad_override_is_reported_against_the_option_that_gave_it(
+    tmp_path: Path, paper_dir: Path, extra: list[str], message: str
+) -> None:
+    extra = [str(paper_dir / e) if e.endswith(".yaml") else e for e in extra]
+    res = _sim(paper_dir, tmp_path / "x.h5", *extra)
+    assert res.exit_code == 2 and message in res.output, res.output
+    if "unknown key" in message:
+        assert "simulate.yaml" not in res.output and "model.yaml" not in res.output
+
+
+def test_a_truth_override_typo_keeps_its_truth_prefix(tmp_path: Path, paper_dir: Path) -> None:
+    args = ["run-rig", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+    res = runner.invoke(
+        app, [*args, "-e", "crouch-to-stand", "--set", "truth.feat=free", "--out", str(tmp_path / "r.h5")]
+    )
+    assert res.exit_code == 2 and "--set truth.feat: unknown key" in res.output

@@ -19,7 +19,7 @@ def load_rig_configs(
     rig_sets = [s for s in sets if not s.startswith(TRUTH_PREFIX)]
     truth_sets = [s[len(TRUTH_PREFIX) :] for s in sets if s.startswith(TRUTH_PREFIX)]
     cfg = load(RigConfig, config, rig_sets)
-    tr = load(Truth, truth, truth_sets, ignore=("kind", "schema_version"))
+    tr = load(Truth, truth, truth_sets, ignore=("kind", "schema_version"), shown_prefix=TRUTH_PREFIX)
     if seed is not None:
         cfg = replace(cfg, seed=seed)
     return cfg, tr
