@@ -129,7 +129,7 @@ def section_synthesis(out: Path) -> list[str]:
             f"The screen stands each feasible start's gains up on the full nonlinear plant from {where} "
             f"(accepted outcomes: {', '.join(ic['accept'])}). Counts over all starts: "
             + "; ".join(
-                f"{k.upper()} {d['screen']['counts']}"
+                f"{k.upper()} " + ", ".join(f"{n} {name}" for name, n in d["screen"]["counts"].items())
                 for k in ("mbc", "lqr")
                 if (d := _json(out, f"synth_{k}")) and d.get("screen")
             )

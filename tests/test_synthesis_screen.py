@@ -138,6 +138,7 @@ def test_screened_synthesis_chooses_a_passing_start_and_records_every_screen(
     summary = json.loads(res.stdout)
     sc = summary["screen"]
     assert sc["chosen"]["passed"] and sc["passed"] >= 1
+    assert set(sc["counts"]) <= set(SCREEN_OUTCOMES) and sum(sc["counts"].values()) == sc["screened"]
     assert summary["J"]["J"] >= sc["lowest_J"]["J"]
     assert "screen on the nonlinear plant from knee -23.6, hip 54 deg" in res.stderr
     with h5py.File(out) as fh:

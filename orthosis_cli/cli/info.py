@@ -25,21 +25,21 @@ def main(
             return
         attrs = d["attributes"]
         typer.echo(f"{d['path']}  ({d['format']})")
-        typer.echo(f"  kind:           {attrs.get('kind', '(none: hand-written)')}")
-        typer.echo(f"  schema_version: {attrs.get('schema_version', '-')}")
+        typer.echo(f"  {'kind:':<16} {attrs.get('kind', '(none: hand-written)')}")
+        typer.echo(f"  {'schema_version:':<16} {attrs.get('schema_version', '-')}")
         prov = attrs.get("provenance", attrs)
         for key in ("created", "tool_version"):
             if key in prov:
-                typer.echo(f"  {key + ':':<16}{prov[key]}")
+                typer.echo(f"  {key + ':':<16} {prov[key]}")
         for rec in prov.get("inputs", []) or []:
-            typer.echo(f"  input:          {rec['path']}  sha256:{rec['sha256'][:16]}")
+            typer.echo(f"  {'input:':<16} {rec['path']}  sha256:{rec['sha256'][:16]}")
         extra = [
             k
             for k in attrs
             if k not in ("kind", "schema_version", "created", "tool_version", "inputs", "config", "provenance")
         ]
         for key in extra:
-            typer.echo(f"  {key + ':':<16}{attrs[key]}")
+            typer.echo(f"  {key + ':':<16} {attrs[key]}")
         typer.echo("  contents:")
         contents = d["contents"]
         if isinstance(contents, dict):

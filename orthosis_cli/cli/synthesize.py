@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Literal, Optional
 
 import typer
 
@@ -22,6 +22,7 @@ from orthosis_cli.cli.options import (
     emit_json,
     overrides,
 )
+from orthosis_cli.cli.progress import ProgressBar
 
 TypeOpt = Annotated[
     Literal["mbc", "lqr"], typer.Option("--type", "-t", help="mbc (Eq. 15, annealing) or lqr (Eq. 24, quasi-Newton).")
@@ -30,43 +31,6 @@ YamlOutOpt = Annotated[
     Optional[Path],
     typer.Option("--yaml-out", help="YAML copy of the chosen gains (default: --out with the suffix .yaml)."),
 ]
-
-
-class _Bar:
-    """A rich progress bar on stderr (starts done, best J); silent when stderr is not a terminal."""
-
-    def __init__(self) -> None:
-        from rich.console import Console
-
-        self.console = Console(stderr=True)
-        self._progress: Any = None
-        self._task: Any = None
-
-    def __enter__(self) -> _Bar:
-        if self.console.is_terminal:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._progress = Progress(
-                TextColumn("synthesize"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("best J {task.fields[best]}"),
-                TimeElapsedColumn(),
-                console=self.console,
-            )
-            self._progress.__enter__()
-        return self
-
-    def update(self, done: int, total: int, best: float) -> None:
-        if self._progress is None:
-            return
-        if self._task is None:
-            self._task = self._progress.add_task("starts", total=total, best="-")
-        self._progress.update(self._task, completed=done, best=f"{best:.4g}")
-
-    def __exit__(self, *exc: object) -> None:
-        if self._progress is not None:
-            self._progress.__exit__(*exc)
 
 
 def main(
@@ -87,14 +51,24 @@ def main(
     with cli_errors(debug):
         from orthosis_cli.api import load_model
         from orthosis_cli.config import load
-        from orthosis_cli.control.synthesis import SynthesisConfig, resolve_outputs, synthesize, write_result
+        from orthosis_cli.control.synthesis import (
+            SynthesisConfig,
+            describe_counts,
+            resolve_outputs,
+            synthesize,
+            write_result,
+        )
         from orthosis_cli.parallel import make_executor
 
         cfg = load(SynthesisConfig, config, overrides(set_))
         out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
         m = load_model(model)
-        with make_executor(workers, dask) as ex, _Bar() as bar:
-            res = synthesize(m, type_, cfg, seed=seed, executor=ex, progress=bar.update)
+        with make_executor(workers, dask) as ex, ProgressBar("synthesize", {"best J": "-"}) as bar:
+
+            def progress(done: int, total: int, best: float) -> None:
+                bar.update(done, total, **{"best J": f"{best:.4g}"})
+
+            res = synthesize(m, type_, cfg, seed=seed, executor=ex, progress=progress)
         write_result(res, out_p, yaml_p, [model, config], overwrite)
         t = res.chosen.terms
         typer.echo(
@@ -108,7 +82,7 @@ def main(
             ics = "; ".join(f"knee {k:g}, hip {h:g} deg" for k, h in sc["initial_conditions_deg"])
             typer.echo(
                 f"screen on the nonlinear plant from {ics}: {sc['passed']} of {sc['screened']} feasible starts "
-                f"pass ({sc['counts']})",
+                f"pass ({describe_counts(sc['counts'])})",
                 err=True,
             )
             low = sc["lowest_J"]

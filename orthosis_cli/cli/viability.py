@@ -23,6 +23,7 @@ from orthosis_cli.cli.options import (
     emit_json,
     overrides,
 )
+from orthosis_cli.cli.progress import ProgressBar
 
 
 def main(
@@ -67,11 +68,13 @@ def main(
             controller_spec=spec_to_mapping(spec),
         )
         artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
+        if resume and not vb.partial_path(out).exists():
+            typer.echo(f"note: --resume: no {vb.partial_path(out)} to continue; starting a fresh run", err=True)
         if plot is not None:
             from orthosis_cli import plots
 
             plots.require()
-        with make_executor(workers, dask) as ex, _Bar() as bar:
+        with make_executor(workers, dask) as ex, ProgressBar("chunks") as bar:
             res = vb.run(
                 m,
                 ctl,
@@ -98,29 +101,3 @@ def main(
         for k, v in res.fractions.items():
             typer.echo(f"{k:>20} {100 * v:6.1f} %")
         typer.echo(f"wrote {out}")
-
-
-class _Bar:
-    """A rich progress bar on stderr, fed by ``update(done, total)``."""
-
-    def __enter__(self) -> _Bar:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-
-        self._p = Progress(
-            "chunks",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeRemainingColumn(),
-            console=Console(stderr=True),
-            transient=True,
-        )
-        self._p.__enter__()
-        self._task = self._p.add_task("viability", total=None)
-        return self
-
-    def update(self, done: int, total: int) -> None:
-        self._p.update(self._task, completed=done, total=total)
-
-    def __exit__(self, *exc: object) -> None:
-        self._p.__exit__(None, None, None)

@@ -514,11 +514,14 @@ class ScreenResult:
     def outcomes_of(self, i: int) -> list[str]:
         return ["not_screened" if c == NOT_SCREENED else SCREEN_OUTCOMES[c] for c in self.outcome[i]]
 
+    def counts(self) -> dict[str, int]:
+        """How many screened runs ended in each outcome (outcomes that occurred, in code order)."""
+        codes, counts = np.unique(self.outcome[self.outcome != NOT_SCREENED], return_counts=True)
+        return {SCREEN_OUTCOMES[c]: n for c, n in zip(codes.tolist(), counts.tolist(), strict=True)}
+
     def describe_counts(self) -> str:
         """``"12 both, 3 destabilised, ..."`` over every screened run."""
-        codes, counts = np.unique(self.outcome[self.outcome != NOT_SCREENED], return_counts=True)
-        parts = [f"{n} {SCREEN_OUTCOMES[c]}" for c, n in zip(codes.tolist(), counts.tolist(), strict=True)]
-        return ", ".join(parts) if parts else "no start was feasible and stable"
+        return describe_counts(self.counts())
 
     def of_start(self, i: int) -> dict[str, Any]:
         return {
@@ -528,6 +531,10 @@ class ScreenResult:
             "zmp_range_m": np.stack([self.zmp_min_m[i], self.zmp_max_m[i]], axis=-1).tolist(),
             "passed": bool(self.passed[i]),
         }
+
+
+def describe_counts(counts: dict[str, int]) -> str:
+    return ", ".join(f"{n} {name}" for name, n in counts.items()) or "no start was feasible and stable"
 
 
 def controller_of(model: Model, problem: MBCProblem | LQRProblem, x: ArrayLike) -> Controller:
@@ -647,7 +654,7 @@ class SynthesisResult:
             "max_peak_torque_nm": sc.max_peak_torque_nm,
             "screened": int(np.sum(self.screen.outcome[:, 0] != NOT_SCREENED)),
             "passed": int(self.screen.passed.sum()),
-            "counts": self.screen.describe_counts(),
+            "counts": self.screen.counts(),
             "chosen": self.screen.of_start(self.chosen_index),
             "lowest_J": {"start": low, "J": self.starts[low].J, **self.screen.of_start(low)},
         }
