@@ -172,7 +172,9 @@ class DaskExecutor(_Base):
 
 
 def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
-    """The executor for ``--workers N`` / ``--dask ADDRESS`` (Dask wins when given)."""
+    """The executor for ``--workers N`` or ``--dask ADDRESS`` (not both)."""
+    if dask and workers is not None:
+        raise ConfigError("--workers and --dask: give one (on a cluster, the Dask workers do the work)")
     if dask:
         return DaskExecutor(dask)
     n = default_workers() if workers is None else workers

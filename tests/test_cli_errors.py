@@ -269,3 +269,12 @@ def test_a_truth_override_typo_keeps_its_truth_prefix(tmp_path: Path, paper_dir:
         app, [*args, "-e", "crouch-to-stand", "--set", "truth.feat=free", "--out", str(tmp_path / "r.h5")]
     )
     assert res.exit_code == 2 and "--set truth.feat: unknown key" in res.output
+
+
+def test_workers_and_dask_together_are_refused(tmp_path: Path, paper_dir: Path) -> None:
+    res = runner.invoke(
+        app,
+        ["synthesize", "--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--out", str(tmp_path / "g.h5"),
+         "--workers", "2", "--dask", "tcp://127.0.0.1:8786"],
+    )  # fmt: skip
+    assert res.exit_code == 2 and "--workers and --dask: give one" in res.output

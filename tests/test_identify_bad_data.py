@@ -207,3 +207,15 @@ def test_ankle_fit_condition_limit_is_checked(tmp_path: Path) -> None:
         "too ill-conditioned",
         "Jacobian",
     )
+
+
+def test_an_estimate_the_data_hardly_determine_is_warned_about(tmp_path: Path) -> None:
+    src = DATA / "shank_release.h5"
+    base = ["identify-shank", "--data", str(src), "--ankle", str(ANKLE_YAML)]
+    # without the shipped config m1 x1 is estimated, and release data barely see it
+    free = runner.invoke(app, [*base, "--out", str(tmp_path / "free.h5")])
+    assert free.exit_code == 0, free.output
+    assert "warning: mass_moment_kg_m" in free.stderr and "hardly determined" in free.stderr
+    shipped = Path(__file__).resolve().parent.parent / "configs" / "identify" / "shank.yaml"
+    held = runner.invoke(app, [*base, "-c", str(shipped), "--out", str(tmp_path / "held.h5")])
+    assert held.exit_code == 0 and "warning" not in held.stderr

@@ -20,6 +20,7 @@ from orthosis_cli.cli.options import (
     emit_json,
     overrides,
     progress,
+    warn_undetermined,
 )
 
 DataOpt = Annotated[Path, typer.Option("--data", "-d", help="ankle-load dataset (HDF5) or CSV moment_nm,angle_rad.")]
@@ -55,6 +56,7 @@ def main(
 
             ankle_figure(res, plot, overwrite)
         s = ankle.summary(res)
+        warn_undetermined(s["params"], s["standard_errors"])
         if json_:
             emit_json({"out": str(out), **s})
         else:

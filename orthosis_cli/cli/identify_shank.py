@@ -20,6 +20,7 @@ from orthosis_cli.cli.options import (
     emit_json,
     overrides,
     progress,
+    warn_undetermined,
 )
 
 DataOpt = Annotated[
@@ -62,6 +63,7 @@ def main(
 
             shank_figure(res, plot, overwrite)
         s = shank.summary(res)
+        warn_undetermined(s["params"], s["standard_errors"])
         if json_:
             emit_json({"out": str(out), **s})
         else:

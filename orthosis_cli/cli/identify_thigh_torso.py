@@ -20,6 +20,7 @@ from orthosis_cli.cli.options import (
     emit_json,
     overrides,
     progress,
+    warn_undetermined,
 )
 
 DataOpt = Annotated[
@@ -60,6 +61,7 @@ def main(
 
             thigh_torso_figure(res, plot, overwrite)
         s = thigh_torso.summary(res)
+        warn_undetermined(s["params"], s["standard_errors"])
         if json_:
             emit_json({"out": str(out), **s})
         else:

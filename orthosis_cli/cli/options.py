@@ -97,6 +97,26 @@ def echo_estimates(params: dict[str, float], errors: dict[str, float]) -> None:
         typer.echo(f"{n:>{width}} = {v: .5g} ± {errors[n]:.2g}")
 
 
+#: a standard error above this share of the estimate means the data hardly determine it
+UNDETERMINED_RELATIVE_ERROR = 0.25
+
+
+def warn_undetermined(params: dict[str, float], errors: dict[str, float]) -> None:
+    """A warning on stderr for each estimate the data leave undetermined (relative standard error > 25%).
+
+    Held parameters have a standard error of 0 and are never flagged.
+    """
+    for n, v in params.items():
+        se = errors.get(n, 0.0)
+        if se > UNDETERMINED_RELATIVE_ERROR * abs(v):
+            typer.echo(
+                f"warning: {n} = {v:.5g} ± {se:.2g} is hardly determined by these data "
+                f"({100 * se / max(abs(v), 1e-300):.0f}% standard error); hold it at a measured value "
+                "if the command's config allows (see docs/identification.md)",
+                err=True,
+            )
+
+
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)
