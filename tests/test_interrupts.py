@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import Any
 
 import h5py
-import numpy as np
 import pytest
 from rig_support import IDEAL, ideal_config
 
@@ -56,6 +55,9 @@ def test_a_signal_during_a_rig_run_keeps_the_data_and_disables_the_device(
     model: Model, paper_dir: Path, tmp_path: Path, signum: int, code: int
 ) -> None:
     ctrl = load_controller(paper_dir / "mbc.yaml", model)
+    # compile the device's plant step first (a fresh clone has no numba cache), so the clock below
+    # measures the run and not the compiler
+    run_rig(model, ctrl, RigRunSpec("crouch-to-stand"), ideal_config(0.05), IDEAL, tmp_path / "warm.h5")
     out = tmp_path / "run.h5"
     timer = threading.Timer(1.0, os.kill, (os.getpid(), signum))
     timer.start()
@@ -89,18 +91,17 @@ def test_sigterm_during_a_viability_map_keeps_the_finished_chunks_for_resume(
     yaml_text = (paper_dir / "mbc.yaml").read_text()
     prov = Provenance(kind=vb.VIABILITY_KIND, config_yaml=dump_yaml(cfg))
     out = tmp_path / "map.h5"
-    vb.compute_cells(model, ctrl, cfg, np.array([-10.0]), np.array([10.0]))  # compile before the clock starts
-    timer = threading.Timer(0.4, os.kill, (os.getpid(), signal.SIGTERM))
-    timer.start()
-    try:
-        with pytest.raises(InterruptedRunError, match=r"chunks kept in .*--resume") as info:
-            vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text)
-    finally:
-        timer.cancel()
+
+    def progress(done: int, total: int) -> None:  # SIGTERM arrives while the fourth chunk is awaited
+        if done == 3:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with pytest.raises(InterruptedRunError, match=r"chunks kept in .*--resume") as info:
+        vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, progress=progress)
     assert info.value.exit_code == 143
     with h5py.File(vb.partial_path(out)) as fh:
         done = int(fh["chunk_done"][()].sum())
-    assert 0 < done < _n_chunks(cfg)
+    assert done == 3 < _n_chunks(cfg)
     r = vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, resume=True)
     assert r.chunks_run == _n_chunks(cfg) - done and out.exists()
 
