@@ -149,7 +149,13 @@ def main() -> None:
     )
     evals = sum(s.evaluations for s in res.starts)
     print(f"  {evals} objective evaluations, {res.samples_drawn} candidates sampled, {res.n_feasible} feasible ends")
-    print(f"  best J = {t.J:.4f} (paper Eq. 22 gains: {paper:.4f}), stable: {res.stable}, feasible: {res.chosen.ok}")
+    lowest = min(st.J for st in res.starts)
+    print(
+        f"  chosen J = {t.J:.4f} ({cfg.selection}; lowest of the starts {lowest:.4f}; paper Eq. 22 gains: "
+        f"{paper:.4f}), stable: {res.stable}, feasible: {res.chosen.ok}"
+    )
+    if res.screen is not None:
+        print(f"  nonlinear screen: {int(res.screen.passed.sum())} of {len(res.starts)} pass")
     if args.starts != 100:
         print(f"  extrapolated to 100 starts (linear in starts): {wall * 100 / args.starts:.0f} s -- an estimate")
 
