@@ -201,12 +201,18 @@ def has_hdf5_suffix(path: str | Path) -> bool:
 
 
 def is_hdf5(path: str | Path) -> bool:
-    """Whether to read ``path`` as HDF5: by its signature when it can be read, else by its suffix."""
+    """Whether to read ``path`` as HDF5: by its suffix, or by its signature whatever its name.
+
+    An ``.h5`` without the signature is still HDF5 to the reader, which then says it is
+    damaged (an empty or truncated file must not be parsed as YAML).
+    """
+    if has_hdf5_suffix(path):
+        return True
     try:
         with open(path, "rb") as f:
             return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE
     except OSError:
-        return has_hdf5_suffix(path)
+        return False
 
 
 def _check_kind(path: Path, found: str | None, version: Any, expected: str | Sequence[str] | None) -> None:

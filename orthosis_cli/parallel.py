@@ -81,15 +81,31 @@ class SerialExecutor(_Base):
             yield i, fn(item)
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C reaches the whole process group, but only the parent acts on it.
+def _worker_init() -> None:
+    """Worker initializer: the parent owns Ctrl-C and SIGTERM, and a worker does not outlive it.
 
-    A worker interrupted while idle would die and break the pool; the parent
-    instead stops at a safe point and shuts the pool down.
+    Ctrl-C and a scheduler's SIGTERM reach the whole process group (SLURM signals
+    every process of a job). A worker that died of one would break the pool, and
+    the parent would report that instead of the interrupt; so workers ignore
+    both, and the parent stops at a safe point and shuts the pool down.  A
+    parent killed outright (SIGKILL, the OOM killer) cannot shut anything down,
+    and idle pool workers would wait for work for ever: each watches for its
+    parent to go and then exits.
     """
     import signal
+    import threading
+    import time
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="orthosis-parent-watch", daemon=True).start()
 
 
 class LocalExecutor(_Base):
@@ -103,7 +119,7 @@ class LocalExecutor(_Base):
         single_threaded_blas()  # inherited by the spawned workers
         # spawn: workers never inherit locks or open HDF5 handles from the parent
         self._pool = ProcessPoolExecutor(
-            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint
+            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
         )
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:

@@ -278,3 +278,10 @@ def test_workers_and_dask_together_are_refused(tmp_path: Path, paper_dir: Path) 
          "--workers", "2", "--dask", "tcp://127.0.0.1:8786"],
     )  # fmt: skip
     assert res.exit_code == 2 and "--workers and --dask: give one" in res.output
+
+
+def test_an_empty_h5_is_a_damaged_artefact_not_an_empty_yaml(tmp_path: Path, paper_dir: Path) -> None:
+    empty = tmp_path / "empty.h5"
+    empty.write_bytes(b"")
+    res = runner.invoke(app, ["analyze", "--model", str(empty), "--controller", str(paper_dir / "mbc.yaml")])
+    assert res.exit_code == 3 and "empty.h5: not a readable HDF5 file" in res.output

@@ -74,6 +74,9 @@ def test_a_signal_during_a_rig_run_keeps_the_data_and_disables_the_device(
         host_events = [json.loads(e) for e in fh["events"][()]]
     commands = [e["name"] for e in host_events if e["source"] == "host" and e["kind"] == "command"]
     assert commands[-1] == "disable"
+    # and the in-process device acted on it: ready again, not faulted
+    last_device_state = [e for e in host_events if e["source"] == "device" and e["kind"] == "state"][-1]
+    assert last_device_state["name"] == "ready", last_device_state
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
@@ -150,7 +153,7 @@ def test_sigterm_stops_synthesize_and_its_worker_processes(paper_dir: Path, tmp_
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert "error: interrupted" in err
+    assert "error: synthesize: interrupted after" in err and "nothing was written" in err
     assert not out.exists() and not out.with_suffix(".yaml").exists()
     time.sleep(0.5)
     assert [w for w in workers if Path(f"/proc/{w}").exists()] == []

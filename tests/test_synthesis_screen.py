@@ -160,3 +160,11 @@ def test_screened_synthesis_chooses_a_passing_start_and_records_every_screen(
         seed=0,
     )
     assert lib.chosen_index == summary["chosen_start"]
+
+
+def test_a_screen_without_a_balanced_start_is_refused_before_any_start_runs(model: Model) -> None:
+    cfg = from_mapping(SynthesisConfig, {"starts": 2, "screen": {"knee_deg": [-60.0], "hip_deg": [-90.0]}}, "<t>")
+    calls: list[int] = []
+    with pytest.raises(ConfigError, match="has no balanced ankle angle"):
+        synthesize(model, "mbc", cfg, progress=lambda done, total, best: calls.append(done))
+    assert calls == []

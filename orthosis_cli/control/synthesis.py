@@ -36,7 +36,9 @@ Determinism
 Selection
     ``lowest-J`` keeps the start with the smallest J (ties: the lowest start
     index); ``lowest-J-stable-feasible`` the smallest J among the starts that
-    end feasible and stable (an error if there is none).
+    end feasible and stable (an error if there is none); ``lowest-J-screened``
+    the smallest J among those whose gains also pass the nonlinear screen
+    (:class:`ScreenConfig`: a crouch-to-stand on the full plant).
 """
 
 from __future__ import annotations
@@ -65,10 +67,12 @@ from orthosis_cli.control.controllers import (
 from orthosis_cli.control.linearize import mbc_affine
 from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
 from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective_terms
-from orthosis_cli.errors import ConfigError, SynthesisError
+from orthosis_cli.errors import ConfigError, InterruptedRunError, SynthesisError
+from orthosis_cli.interrupts import deferred_interrupts
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import PlantOptions
 from orthosis_cli.sim.metrics import MetricThresholds
+from orthosis_cli.sim.viability import NO_IC, OUTCOME_NAMES
 
 Array = NDArray[Any]
 
@@ -126,7 +130,7 @@ class LQRConfig:
 
 
 #: outcome names of the screen, as the viability engine classifies a run (without "no_balanced_ic")
-SCREEN_OUTCOMES = ("viable", "knee_hyperextension", "zmp_exit", "both", "destabilised")
+SCREEN_OUTCOMES = OUTCOME_NAMES[:NO_IC]
 #: outcome code of a start that was not screened (not feasible and stable)
 NOT_SCREENED = -1
 #: the viability engine's default step
@@ -546,17 +550,24 @@ def controller_of(model: Model, problem: MBCProblem | LQRProblem, x: ArrayLike) 
     return LinearController(K[:, :3], K[:, 3:])
 
 
+def check_screen(model: Model, cfg: ScreenConfig) -> None:
+    """Every initial condition of the screen must have a balanced ankle (checked before any start runs)."""
+    from orthosis_cli.sim.viability import initial_states
+
+    X0 = initial_states(model, np.array(cfg.knee_deg), np.array(cfg.hip_deg))
+    for k, h, q1 in zip(cfg.knee_deg, cfg.hip_deg, X0[:, 0], strict=True):
+        if math.isnan(q1):
+            raise ConfigError(f"screen: knee {k:g} deg, hip {h:g} deg has no balanced ankle angle (Eq. 21)")
+
+
 def screen_starts(
     model: Model, problem: MBCProblem | LQRProblem, starts: list[StartResult], cfg: ScreenConfig
 ) -> ScreenResult:
     """Run every feasible, stable start's gains on the nonlinear plant (see :class:`ScreenConfig`)."""
-    from orthosis_cli.sim.viability import ViabilityConfig, compute_cells, initial_states
+    from orthosis_cli.sim.viability import ViabilityConfig, compute_cells
 
+    check_screen(model, cfg)
     knee, hip = np.array(cfg.knee_deg), np.array(cfg.hip_deg)
-    X0 = initial_states(model, knee, hip)
-    for k, h, q1 in zip(cfg.knee_deg, cfg.hip_deg, X0[:, 0], strict=True):
-        if math.isnan(q1):
-            raise ConfigError(f"screen: knee {k:g} deg, hip {h:g} deg has no balanced ankle angle (Eq. 21)")
     vcfg = ViabilityConfig(duration_s=cfg.duration_s, plant=cfg.plant, thresholds=cfg.thresholds)
     n, m = len(starts), knee.size
     outcome = np.full((n, m), NOT_SCREENED, dtype=np.int8)
@@ -709,6 +720,8 @@ def synthesize(
     if seed < 0:
         raise SynthesisError(f"--seed: expected a non-negative integer, got {seed}")
     t0 = time.perf_counter()
+    if cfg.screen.enabled:
+        check_screen(model, cfg.screen)
     problem = build_problem(model, kind, cfg)
     sampler_seq, starts_seq = np.random.SeedSequence(seed).spawn(2)
     x0s, drawn = sample_starts(problem, cfg, np.random.default_rng(sampler_seq))
@@ -719,11 +732,22 @@ def synthesize(
     ex = executor if executor is not None else SerialExecutor()
     results: list[StartResult | None] = [None] * len(tasks)
     best = math.inf
-    for done, (i, r) in enumerate(ex.imap_unordered(run_start, tasks), start=1):
-        results[i] = r
-        best = min(best, r.J)
-        if progress is not None:
-            progress(done, len(tasks), best)
+    done = 0
+    # Ctrl-C / SIGTERM are taken between two finished starts (interrupts.py): never lost in a callback
+    with deferred_interrupts() as stop:
+        try:
+            for done, (i, r) in enumerate(ex.imap_unordered(run_start, tasks), start=1):
+                results[i] = r
+                best = min(best, r.J)
+                if progress is not None:
+                    progress(done, len(tasks), best)
+                stop.check()
+        except KeyboardInterrupt:
+            err = InterruptedRunError(
+                f"synthesize: interrupted after {done} of {len(tasks)} starts; nothing was written"
+            )
+            err.exit_code = stop.exit_code
+            raise err from None
     starts = [r for r in results if r is not None]
     assert len(starts) == len(tasks)
     screen = screen_starts(model, problem, starts, cfg.screen) if cfg.screen.enabled else None

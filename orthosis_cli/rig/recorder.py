@@ -40,7 +40,7 @@ class RunRecorder:
     ) -> None:
         import h5py
 
-        self.path = check_output(path, overwrite)
+        self.path = check_output(path, overwrite, ("hdf5",))
         self.fh = h5py.File(self.path, "w")
         for k, v in prov.as_attrs().items():
             self.fh.attrs[k] = v

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ from orthosis_cli.rig import experiments as ex
 from orthosis_cli.rig.config import RigConfig, Truth
 from orthosis_cli.rig.device import Device
 from orthosis_cli.rig.host import Host
-from orthosis_cli.rig.protocol import Command, State
+from orthosis_cli.rig.protocol import Command
 from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
 from orthosis_cli.rig.sensors import Instruments
 from orthosis_cli.rig.transports import Transport, open_bus
@@ -189,8 +190,9 @@ def _run_rig(
         return summary
     except KeyboardInterrupt:
         if host is not None:
-            _disable_quietly(host)
-        err = InterruptedRunError(f"{out}: interrupted; the data recorded so far was kept (complete = False)")
+            _disable_quietly(host, thread is not None)
+        kept = "the data recorded so far was kept (complete = False)" if recorder is not None else "nothing was written"
+        err = InterruptedRunError(f"{out}: interrupted; {kept}")
         err.exit_code = stop_request.exit_code
         raise err from None
     finally:
@@ -207,12 +209,15 @@ def _run_rig(
 
 
 def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Faults the host saw the device raise after it was enabled (a fault latched from an earlier run
-    and reset during bring-up does not count), each once, from the host's own state events."""
+    """Faults the host saw the device raise once it was told to enable (a fault latched from an earlier
+    run and reset during bring-up does not count), each once, from the host's own events."""
     out: list[dict[str, Any]] = []
     enabled = False
     last = ""
     for e in events:
+        # from the ENABLE command on: a fault in the very period that enables is never seen as `enabled`
+        if e["kind"] == "command" and e["name"] == "enable":
+            enabled = True
         if e["kind"] != "state":
             continue
         enabled = enabled or e["name"] == "enabled"
@@ -223,11 +228,19 @@ def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _disable_quietly(host: Host) -> None:
-    """Leave the device safe at once rather than after its heartbeat timeout; best effort."""
+def _disable_quietly(host: Host, threaded_device: bool) -> None:
+    """Leave the device safe at once rather than after its heartbeat timeout; best effort.
+
+    Sent whatever the last state seen: the interrupt may fall between ENABLE and the first enabled
+    status, and a device that is not enabled ignores DISABLE.  An in-process device is given the
+    chance to act on it before it stops.
+    """
     try:
-        if host.state == State.ENABLED:
-            host.send_control(Command.DISABLE)
+        host.send_control(Command.DISABLE)
+        if host.pump is not None:
+            host.pump()
+        elif threaded_device:
+            time.sleep(3 * host.dt)
     except Exception:  # the bus may already be gone; the device's watchdog still covers it
         pass
 

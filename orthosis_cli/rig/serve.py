@@ -57,6 +57,10 @@ def _serve(
 
     check_choice("--experiment", experiment, EXPERIMENTS)
     check_choice("--transport", transport, ("slcan", "socketcan"))
+    if truth_out is not None:
+        from orthosis_cli.artefacts import check_output
+
+        check_output(truth_out, overwrite, ("hdf5",), option="--truth-out")
     cfg, truth = load_rig_configs(config, truth_path, sets, seed)
     if model_path is not None:
         model = load_model(model_path)
