@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from orthosis_cli.errors import ConfigError
-from orthosis_cli.interrupts import StopRequest, deferred_interrupts
+from orthosis_cli.interrupts import deferred_interrupts
 
 
 def _emit(obj: dict[str, Any]) -> None:
@@ -32,87 +32,71 @@ def serve(
     """Serve the device until SIGTERM or Ctrl-C, which end the loop between ticks (stats always emitted)."""
     # installed first, so that a signal during set-up stops the device as soon as it starts
     with deferred_interrupts() as stop:
-        _serve(experiment, model_path, config, truth_path, sets, seed, transport, channel, truth_out, overwrite, stop)
+        from orthosis_cli.api import load_model
+        from orthosis_cli.model import Model
+        from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
+        from orthosis_cli.rig.experiments import EXPERIMENTS
+        from orthosis_cli.rig.run import make_device
+        from orthosis_cli.rig.transports import open_bus
 
+        check_choice("--experiment", experiment, EXPERIMENTS)
+        check_choice("--transport", transport, ("slcan", "socketcan"))
+        if truth_out is not None:
+            from orthosis_cli.artefacts import check_output
 
-def _serve(
-    experiment: str,
-    model_path: Path | None,
-    config: Path | None,
-    truth_path: Path | None,
-    sets: Sequence[str],
-    seed: int | None,
-    transport: str,
-    channel: str | None,
-    truth_out: Path | None,
-    overwrite: bool,
-    stop: StopRequest,
-) -> None:
-    from orthosis_cli.api import load_model
-    from orthosis_cli.model import Model
-    from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
-    from orthosis_cli.rig.experiments import EXPERIMENTS
-    from orthosis_cli.rig.run import make_device
-    from orthosis_cli.rig.transports import open_bus
+            check_output(truth_out, overwrite, ("hdf5",), option="--truth-out")
+        cfg, truth = load_rig_configs(config, truth_path, sets, seed)
+        if model_path is not None:
+            model = load_model(model_path)
+        elif truth.model is not None:
+            model = Model(truth.model)
+        else:
+            raise ConfigError("rig-serve: --model is required when the truth file has no model section")
+        if transport == "slcan":
+            from orthosis_cli.rig.slcan_device import PtyAdapterBus
 
-    check_choice("--experiment", experiment, EXPERIMENTS)
-    check_choice("--transport", transport, ("slcan", "socketcan"))
-    if truth_out is not None:
-        from orthosis_cli.artefacts import check_output
+            bus: Any = PtyAdapterBus()
+            _emit({"pty": bus.pty_path, "experiment": experiment, "timing": cfg.timing})
+        else:
+            bus = open_bus("socketcan", channel)
+            _emit({"socketcan": channel or "vcan0", "experiment": experiment, "timing": cfg.timing})
+        rec = None
+        if truth_out is not None:
+            from orthosis_cli import artefacts
+            from orthosis_cli.config import dump_yaml
+            from orthosis_cli.rig.recorder import RunRecorder
+            from orthosis_cli.rig.run import RUN_KIND
 
-        check_output(truth_out, overwrite, ("hdf5",), option="--truth-out")
-    cfg, truth = load_rig_configs(config, truth_path, sets, seed)
-    if model_path is not None:
-        model = load_model(model_path)
-    elif truth.model is not None:
-        model = Model(truth.model)
-    else:
-        raise ConfigError("rig-serve: --model is required when the truth file has no model section")
-    if transport == "slcan":
-        from orthosis_cli.rig.slcan_device import PtyAdapterBus
+            prov = artefacts.Provenance.for_inputs(
+                RUN_KIND,
+                [model_path, config, truth_path],
+                "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth),
+                experiment=experiment,
+                transport=transport,
+                role="device-truth",
+            )
+            rec = RunRecorder(truth_out, prov, cfg.chunk_periods, overwrite, pace="truth")
 
-        bus: Any = PtyAdapterBus()
-        _emit({"pty": bus.pty_path, "experiment": experiment, "timing": cfg.timing})
-    else:
-        bus = open_bus("socketcan", channel)
-        _emit({"socketcan": channel or "vcan0", "experiment": experiment, "timing": cfg.timing})
-    rec = None
-    if truth_out is not None:
-        from orthosis_cli import artefacts
-        from orthosis_cli.config import dump_yaml
-        from orthosis_cli.rig.recorder import RunRecorder
-        from orthosis_cli.rig.run import RUN_KIND
+        def on_event(ev: dict[str, Any]) -> None:
+            _emit(ev)
+            if rec is not None:
+                rec.event(ev)
 
-        prov = artefacts.Provenance.for_inputs(
-            RUN_KIND,
-            [model_path, config, truth_path],
-            "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth),
-            experiment=experiment,
-            transport=transport,
-            role="device-truth",
-        )
-        rec = RunRecorder(truth_out, prov, cfg.chunk_periods, overwrite, pace="truth")
+        def on_tick(row: dict[str, Any]) -> None:
+            if rec is not None:
+                rec.row("truth", row)
 
-    def on_event(ev: dict[str, Any]) -> None:
-        _emit(ev)
-        if rec is not None:
-            rec.event(ev)
-
-    def on_tick(row: dict[str, Any]) -> None:
-        if rec is not None:
-            rec.row("truth", row)
-
-    device = make_device(bus, cfg, truth, model, experiment, on_event=on_event, on_tick=on_tick)
-    try:
-        device.serve_forever(stop.event)
-    finally:
-        stats = {
-            "stats": device.stats.as_dict(),
-            "e2e": device.proto.stats.as_dict(),
-            "state": device.state.name.lower(),
-        }
-        if rec is not None:
-            rec.attrs(timing=stats["stats"], stats=stats, period_s=cfg.period_s)
-            rec.close(complete=True)
-        _emit(stats)
-        bus.shutdown()
+        device = make_device(bus, cfg, truth, model, experiment, on_event=on_event, on_tick=on_tick)
+        try:
+            device.serve_forever(stop.event)
+        finally:
+            stats = {
+                "stats": device.stats.as_dict(),
+                "e2e": device.proto.stats.as_dict(),
+                "state": device.state.name.lower(),
+            }
+            if rec is not None:
+                rec.attrs(timing=stats["stats"], stats=stats, period_s=cfg.period_s)
+                rec.close(complete=True)
+            _emit(stats)
+            bus.shutdown()
