@@ -16,11 +16,9 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
-    echo_estimates,
-    emit_json,
     overrides,
     progress,
-    warn_undetermined,
+    report_estimates,
 )
 
 DataOpt = Annotated[Path, typer.Option("--data", "-d", help="ankle-load dataset (HDF5) or CSV moment_nm,angle_rad.")]
@@ -56,9 +54,5 @@ def main(
 
             ankle_figure(res, plot, overwrite)
         s = ankle.summary(res)
-        warn_undetermined(s["params"], s["standard_errors"])
-        if json_:
-            emit_json({"out": str(out), **s})
-        else:
-            echo_estimates(s["params"], s["standard_errors"])
+        if not report_estimates(out, s, json_):
             typer.echo(f"RMS moment error {s['rms_nm']:.4f} Nm; wrote {out}")

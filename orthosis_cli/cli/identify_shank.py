@@ -16,11 +16,9 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
-    echo_estimates,
-    emit_json,
     overrides,
     progress,
-    warn_undetermined,
+    report_estimates,
 )
 
 DataOpt = Annotated[
@@ -63,11 +61,7 @@ def main(
 
             shank_figure(res, plot, overwrite)
         s = shank.summary(res)
-        warn_undetermined(s["params"], s["standard_errors"])
-        if json_:
-            emit_json({"out": str(out), **s})
-        else:
-            echo_estimates(s["params"], s["standard_errors"])
+        if not report_estimates(out, s, json_):
             held = " (m1 x1 held from the config)" if s["mass_moment_held"] else ""
             typer.echo(
                 f"q_r - pi/2 = {s['damping_threshold_rad']:.4g} rad; RMS moment error {s['rms_nm']:.4f} Nm{held}"

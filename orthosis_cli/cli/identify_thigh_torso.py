@@ -16,11 +16,9 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
-    echo_estimates,
-    emit_json,
     overrides,
     progress,
-    warn_undetermined,
+    report_estimates,
 )
 
 DataOpt = Annotated[
@@ -61,11 +59,7 @@ def main(
 
             thigh_torso_figure(res, plot, overwrite)
         s = thigh_torso.summary(res)
-        warn_undetermined(s["params"], s["standard_errors"])
-        if json_:
-            emit_json({"out": str(out), **s})
-        else:
-            echo_estimates(s["params"], s["standard_errors"])
+        if not report_estimates(out, s, json_):
             typer.echo(
                 f"RMS torque error knee {s['rms_nm']['knee']:.3f} Nm, hip {s['rms_nm']['hip']:.3f} Nm; "
                 f"condition number {s['condition_number']:.3g} (unit-norm columns {s['condition_number_scaled']:.3g})"

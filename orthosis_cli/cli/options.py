@@ -117,6 +117,17 @@ def warn_undetermined(params: dict[str, float], errors: dict[str, float]) -> Non
             )
 
 
+def report_estimates(out: Path, summary: dict[str, Any], json_: bool) -> bool:
+    """The shared ending of the identify commands: warnings, then the summary as JSON or one line per
+    estimate.  Returns whether it printed JSON (otherwise the caller adds its own closing lines)."""
+    warn_undetermined(summary["params"], summary["standard_errors"])
+    if json_:
+        emit_json({"out": str(out), **summary})
+        return True
+    echo_estimates(summary["params"], summary["standard_errors"])
+    return False
+
+
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)
