@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,9 @@ import pytest
 from orthosis_cli.control.controllers import load_controller
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
+from orthosis_cli.model.pendulum import weighted_com_acceleration
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.sim import integrate
+from orthosis_cli.sim import integrate, kernel
 
 CONTROLLERS = ("mbc", "mbc_linearized", "lqr", "passive")
 PLANTS = {
@@ -40,9 +42,10 @@ def test_compiled_loop_matches_plant_accel_and_controller_torques(
 ) -> None:
     controller = load_controller(paper_dir / f"{ctrl}.yaml", model)
     loop = integrate.ClosedLoop(Plant(model, PLANTS[plant_name]), controller)
-    X = _states(300, seed=hash((ctrl, plant_name)) % 2**32)
+    # a fixed seed per case: hash() of a str changes with PYTHONHASHSEED, so the states would differ per run
+    X = _states(300, seed=zlib.crc32(f"{ctrl}/{plant_name}".encode()))
     ref = loop.outputs(X)
-    got = integrate.eval_batch(X, integrate.pack(loop.plant, controller))
+    got = kernel.eval_batch(X, kernel.pack(loop.plant, controller))
 
     def rel(a: np.ndarray, b: np.ndarray) -> float:
         return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
@@ -52,17 +55,21 @@ def test_compiled_loop_matches_plant_accel_and_controller_torques(
     if PLANTS[plant_name].ankle_stiffness:
         assert rel(got[:, 5], ref["u"][:, 0]) < 1e-12
     assert rel(got[:, 7], ref["L"]) < 1e-12
-    # the ZMP divides by the vertical ground force: compare per state
-    zr = np.abs(got[:, 6] - ref["zmp"]) / np.maximum(np.abs(ref["zmp"]), 1e-3)
+    # the ZMP divides by the vertical ground force dPy + m g, which random states can bring near zero: the
+    # rounding of either path is then amplified by that sum's condition number (|dPy| + m g) / |dPy + m g|
+    dP = weighted_com_acceleration(model.geometry, X[:, :3], X[:, 3:], ref["qdd"])
+    mg = model.params.assumptions.supported_mass * model.g
+    cond = (np.abs(dP[:, 1]) + mg) / np.abs(dP[:, 1] + mg)
+    zr = np.abs(got[:, 6] - ref["zmp"]) / np.maximum(np.abs(ref["zmp"]), 1e-3) / cond
     assert np.max(zr) < 1e-10
 
 
 def test_compiled_rhs_single_equals_closed_loop_rhs(model: Model, paper_dir: Path) -> None:
     controller = load_controller(paper_dir / "mbc.yaml", model)
     loop = integrate.ClosedLoop(Plant(model), controller)
-    p = integrate.pack(loop.plant, controller)
+    p = kernel.pack(loop.plant, controller)
     for x in _states(20, seed=3):
-        np.testing.assert_allclose(integrate.rhs_single(x, p), loop.rhs(0.0, x), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(kernel.rhs_single(x, p), loop.rhs(0.0, x), rtol=1e-12, atol=1e-12)
 
 
 def test_compiled_rk4_follows_numpy_rk4_step_for_step(model: Model, paper_dir: Path) -> None:
@@ -71,10 +78,10 @@ def test_compiled_rk4_follows_numpy_rk4_step_for_step(model: Model, paper_dir: P
     x0 = np.array([float(model.balanced_ankle(-0.4, 0.9)), -0.4, 0.9, 0, 0, 0])
     X = integrate.rk4(loop.rhs, x0, 1e-3, 800)
     out = loop.outputs(X)
-    raw = integrate.run_cells(
-        x0[None], integrate.pack(loop.plant, controller), 1e-3, 800, 0.035, 1.66, 0.035, False, 1e-3, 0.01, 0.1
+    raw = kernel.run_cells(
+        x0[None], kernel.pack(loop.plant, controller), 1e-3, 800, 0.035, 1.66, 0.035, False, 1e-3, 0.01, 0.1
     )[0]
-    r = dict(zip(integrate.CELL_FIELDS, raw, strict=True))
+    r = dict(zip(kernel.CELL_FIELDS, raw, strict=True))
     assert r["peak_torque_hip_nm"] == pytest.approx(np.abs(out["u"][:, 2]).max(), rel=1e-10)
     assert r["peak_torque_knee_nm"] == pytest.approx(np.abs(out["u"][:, 1]).max(), rel=1e-10)
     assert r["max_knee_rad"] == pytest.approx(X[:, 1].max(), rel=1e-10, abs=1e-12)
@@ -87,4 +94,4 @@ def test_unknown_controller_type_is_refused_by_the_engine(model: Model) -> None:
         name = "other"
 
     with pytest.raises(ConfigError, match="not supported by the batch engine"):
-        integrate.pack(Plant(model), Other())  # type: ignore[arg-type]
+        kernel.pack(Plant(model), Other())  # type: ignore[arg-type]

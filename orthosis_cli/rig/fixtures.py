@@ -32,7 +32,7 @@ from orthosis_cli.model import Model, ModelParams
 from orthosis_cli.model.params import Inertial
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.rig.config import Truth
-from orthosis_cli.sim.integrate import eval_held, pack_plant, step_held
+from orthosis_cli.sim.kernel import eval_held, pack_plant, step_held
 
 Array = NDArray[Any]
 

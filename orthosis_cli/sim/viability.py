@@ -2,7 +2,7 @@ r"""Region of viability (Sect. 4.2): a grid of balanced initial conditions, each
 
 Every cell starts at rest from knee and hip angles on a grid, with the ankle
 solved for balance (Eq. 21), and is simulated with the compiled closed loop of
-:func:`orthosis_cli.sim.integrate.run_cells`.  Outcome codes:
+:func:`orthosis_cli.sim.kernel.run_cells`.  Outcome codes:
 
 =====  =======================  =====================================================
 code   name                     meaning
@@ -43,7 +43,7 @@ from orthosis_cli.errors import ArtefactError, ConfigError, InterruptedRunError,
 from orthosis_cli.interrupts import deferred_interrupts
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.sim import integrate
+from orthosis_cli.sim import integrate, kernel
 from orthosis_cli.sim.metrics import MetricThresholds
 
 Array = NDArray[Any]
@@ -81,7 +81,7 @@ class GridConfig:
 class EngineConfig:
     """Fixed-step RK4 of the compiled loop; metrics sampled at every step.
 
-    Early stopping (see :func:`~orthosis_cli.sim.integrate.run_cells`) ends a
+    Early stopping (see :func:`~orthosis_cli.sim.kernel.run_cells`) ends a
     cell once it has destabilised or come to rest inside the settling band.
     """
 
@@ -135,7 +135,7 @@ def initial_states(model: Model, knee_deg: Array, hip_deg: Array) -> Array:
 
 
 def kernel_args(cfg: ViabilityConfig) -> tuple[Any, ...]:
-    """The scalar arguments of :func:`~orthosis_cli.sim.integrate.run_cells` after ``X0, p``."""
+    """The scalar arguments of :func:`~orthosis_cli.sim.kernel.run_cells` after ``X0, p``."""
     th = cfg.thresholds
     e = cfg.engine
     return (
@@ -182,14 +182,14 @@ def run_chunk(task: tuple[int, Array, Array, tuple[Any, ...], ViabilityConfig]) 
     """One chunk: (chunk id, initial states, packed loop, kernel args, config) -> classified cells."""
     chunk, X0, p, args, cfg = task
     ok = ~np.isnan(X0[:, 0])
-    raw = integrate.run_cells(np.ascontiguousarray(X0[ok]), p, *args)
+    raw = kernel.run_cells(np.ascontiguousarray(X0[ok]), p, *args)
     return chunk, classify(raw, X0, cfg)
 
 
 def compute_cells(model: Model, controller: Controller, cfg: ViabilityConfig, knee_deg: Array, hip_deg: Array) -> Any:
     """Classify arbitrary cells in memory (flat knee/hip arrays, deg): the engine without files."""
     X0 = initial_states(model, knee_deg, hip_deg)
-    p = integrate.pack(Plant(model, cfg.plant), controller)
+    p = kernel.pack(Plant(model, cfg.plant), controller)
     return run_chunk((0, X0, p, kernel_args(cfg), cfg))[1]
 
 
@@ -220,13 +220,13 @@ def reference_cells(
     X0 = initial_states(model, knee_deg, hip_deg)
     plant = Plant(model, cfg.plant)
     loop = integrate.ClosedLoop(plant, controller)
-    p = integrate.pack(plant, controller)
+    p = kernel.pack(plant, controller)
     t = np.arange(cfg.n_steps + 1) * cfg.engine.dt_s
     a = model.params.assumptions
     rows = []
 
     def compiled(_t: float, x: Array) -> Array:
-        return np.asarray(integrate.rhs_single(x, p))
+        return np.asarray(kernel.rhs_single(x, p))
 
     f: Callable[[float, Array], Array] = compiled if compiled_rhs else loop.rhs
     for x0 in X0[~np.isnan(X0[:, 0])]:
@@ -464,7 +464,7 @@ def run(
     with h5py.File(part, "r") as fh:
         done = fh["chunk_done"][()]
     todo = [c for c in mine if not done[c]]
-    p = integrate.pack(Plant(model, cfg.plant), controller)
+    p = kernel.pack(Plant(model, cfg.plant), controller)
     args = kernel_args(cfg)
     C = cfg.chunk_cells
 
