@@ -33,7 +33,9 @@ from orthosis_cli.control.analysis import AnalyzeConfig, analyze
 from orthosis_cli.control.controllers import MBCGains, MomentumController
 from orthosis_cli.control.linearize import linear_plant
 from orthosis_cli.control.objective import ObjectiveConfig, objective, objective_terms
-from orthosis_cli.control.synthesis import MBCProblem, SynthesisConfig, mbc_proposal, synthesize
+from orthosis_cli.control.problems import MBCProblem
+from orthosis_cli.control.sampling import mbc_proposal
+from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.parallel import make_executor

@@ -34,19 +34,17 @@ from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, 
 
 SCHEMA_VERSION = 1
 
-#: every artefact kind this tool writes, with a one-line description
-KINDS: dict[str, str] = {
-    "orthosis/model": "triple-pendulum model (Table 6, ankle stiffness, assumptions)",
-    "orthosis/controller": "controller gains (mbc, linearized-mbc, linear, passive)",
-    "orthosis/ankle-params": "identified ankle stiffness (Eq. 8, Table 3)",
-    "orthosis/shank-params": "identified shank model (Eq. 9, Table 4)",
-    "orthosis/thigh-torso-params": "identified thigh-torso model (Eq. 10, Table 5)",
-    "orthosis/synthesis": "gain synthesis result with every start",
-    "orthosis/trajectory": "closed-loop simulation",
-    "orthosis/viability": "viability map over initial conditions",
-    "orthosis/rig-run": "run of the virtual rig",
-    "orthosis/dataset": "identification dataset",
-}
+# every artefact kind this tool writes: each string is defined here, once
+MODEL_KIND = "orthosis/model"
+CONTROLLER_KIND = "orthosis/controller"
+ANKLE_PARAMS_KIND = "orthosis/ankle-params"
+SHANK_PARAMS_KIND = "orthosis/shank-params"
+THIGH_TORSO_PARAMS_KIND = "orthosis/thigh-torso-params"
+SYNTHESIS_KIND = "orthosis/synthesis"
+TRAJECTORY_KIND = "orthosis/trajectory"
+VIABILITY_KIND = "orthosis/viability"
+RIG_RUN_KIND = "orthosis/rig-run"
+DATASET_KIND = "orthosis/dataset"
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
 YAML_SUFFIXES = (".yaml", ".yml")

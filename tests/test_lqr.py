@@ -17,7 +17,7 @@ from orthosis_cli.control.lqr import (
     weights_from_vector,
 )
 from orthosis_cli.control.objective import ObjectiveConfig
-from orthosis_cli.control.synthesis import LQRProblem
+from orthosis_cli.control.problems import LQRProblem
 from orthosis_cli.errors import SynthesisError
 from orthosis_cli.model import Model
 

@@ -17,16 +17,12 @@ from orthosis_cli.config import from_mapping
 from orthosis_cli.control.analysis import AnalyzeConfig, analyze
 from orthosis_cli.control.controllers import MBCGains, MomentumController, load_controller, read_spec
 from orthosis_cli.control.linearize import mbc_affine
+from orthosis_cli.control.multistart import StartResult
 from orthosis_cli.control.objective import GAIN_WEIGHT, STABILITY_WEIGHT, ObjectiveConfig, objective, objective_terms
-from orthosis_cli.control.synthesis import (
-    LQRProblem,
-    MBCProblem,
-    StartResult,
-    SynthesisConfig,
-    mbc_proposal,
-    select,
-    synthesize,
-)
+from orthosis_cli.control.problems import LQRProblem, MBCProblem
+from orthosis_cli.control.sampling import mbc_proposal
+from orthosis_cli.control.selection import select
+from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.plant import Plant, PlantOptions

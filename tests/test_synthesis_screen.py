@@ -13,21 +13,14 @@ from typer.testing import CliRunner
 from orthosis_cli.cli.app import app
 from orthosis_cli.config import from_mapping
 from orthosis_cli.control.controllers import MomentumController, load_controller
+from orthosis_cli.control.multistart import StartResult
 from orthosis_cli.control.objective import ObjectiveConfig
-from orthosis_cli.control.synthesis import (
-    NOT_SCREENED,
-    SCREEN_OUTCOMES,
-    MBCProblem,
-    ScreenConfig,
-    ScreenResult,
-    StartResult,
-    SynthesisConfig,
-    screen_starts,
-    select,
-    synthesize,
-)
+from orthosis_cli.control.problems import MBCProblem
+from orthosis_cli.control.selection import select
+from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.model import Model
+from orthosis_cli.sim.screen import NOT_SCREENED, SCREEN_OUTCOMES, ScreenConfig, ScreenResult, screen_starts
 from orthosis_cli.sim.simulate import InitialCondition, SimulateConfig, simulate
 
 runner = CliRunner()

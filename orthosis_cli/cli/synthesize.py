@@ -51,14 +51,10 @@ def main(
     with cli_errors(debug):
         from orthosis_cli.api import load_model
         from orthosis_cli.config import load
-        from orthosis_cli.control.synthesis import (
-            SynthesisConfig,
-            describe_counts,
-            resolve_outputs,
-            synthesize,
-            write_result,
-        )
+        from orthosis_cli.control.synthesis import resolve_outputs, write_result
+        from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
         from orthosis_cli.parallel import make_executor
+        from orthosis_cli.sim.screen import describe_counts
 
         cfg = load(SynthesisConfig, config, overrides(set_))
         out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)

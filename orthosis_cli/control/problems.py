@@ -1,0 +1,202 @@
+r"""The decision problems of pole-placement synthesis: one objective evaluation each (Sect. 3.1, 4.1).
+
+Both problems evaluate Eq. 18-19
+(:func:`~orthosis_cli.control.objective.objective_terms`, the same function
+``analyze`` reports) on the closed loop linearised about upright.
+
+:class:`MBCProblem` (8 decision variables, Eq. 15)
+    The closed-loop matrix is affine in the gains (Appendix 2), so
+    :func:`~orthosis_cli.control.linearize.mbc_affine` is built once per model
+    and one evaluation is a matrix-vector product plus one 6x6 eigenvalue
+    problem.
+:class:`LQRProblem` (24 decision variables, Eq. 24-25)
+    The log-Cholesky weights of :mod:`orthosis_cli.control.lqr` and the gain
+    from the Riccati equation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orthosis_cli.control.controllers import Controller, LinearController, MBCGains, MomentumController
+from orthosis_cli.control.linearize import linear_plant, mbc_affine
+from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
+from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective_terms
+from orthosis_cli.errors import SynthesisError
+from orthosis_cli.model import Model
+
+Array = NDArray[Any]
+
+#: the two structures pole placement synthesises
+SYNTHESIS_TYPES = ("mbc", "lqr")
+#: J given to a weight vector whose Riccati equation cannot be solved; above any penalty an optimiser meets
+CARE_FAILURE_J = 1e15
+
+
+def is_stable(eig: Array) -> bool:
+    """Every eigenvalue strictly in the left half-plane."""
+    return bool(np.all(eig.real < 0))
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything the objective saw for one decision vector."""
+
+    terms: ObjectiveTerms
+    eigenvalues: Array
+    A: Array
+    P: Array
+    D: Array
+
+    @property
+    def ok(self) -> bool:
+        """Feasible (zero penalty) and strictly stable."""
+        return self.terms.feasible and is_stable(self.eigenvalues)
+
+
+@dataclass(frozen=True)
+class MBCProblem:
+    """J of the eight MBC gains through the affine closed loop A(k) = A0 + sum k_i A_i.
+
+    ``W`` stacks the flattened A_i, P_i and D_i (8 x 48) so that one
+    evaluation is one vector-matrix product, one 6x6 eigenvalue problem and
+    :func:`objective_terms`.
+    """
+
+    c: Array
+    W: Array
+    objective: ObjectiveConfig
+
+    n_variables = 8
+
+    @classmethod
+    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> MBCProblem:
+        aff = mbc_affine(model, friction_mode)
+        c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
+        W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
+        return cls(c=c, W=W, objective=objective)
+
+    def _split(self, y: Array) -> tuple[Array, Array, Array]:
+        lead = y.shape[:-1]
+        return y[..., :36].reshape(*lead, 6, 6), y[..., 36:42].reshape(*lead, 2, 3), y[..., 42:].reshape(*lead, 2, 3)
+
+    def value(self, x: Array) -> float:
+        A, P, D = self._split(self.c + x @ self.W)
+        return objective_terms(np.linalg.eigvals(A), P, D, self.objective).J
+
+    def evaluate(self, x: ArrayLike) -> Evaluation:
+        A, P, D = self._split(self.c + np.asarray(x, dtype=float) @ self.W)
+        eig = np.linalg.eigvals(A)
+        return Evaluation(objective_terms(eig, P, D, self.objective), eig, A, P, D)
+
+    def feasible_batch(self, X: Array) -> NDArray[np.bool_]:
+        """Which rows of X (N x 8) meet every constraint of Eq. 19 (vectorised)."""
+        A, P, D = self._split(self.c + X @ self.W)
+        cfg = self.objective
+        p_ok = np.all(np.abs(P) <= cfg.p_limit_nm_per_rad, axis=(-2, -1))
+        d_ok = np.all(np.abs(D) <= cfg.d_limit_nm_s_per_rad, axis=(-2, -1))
+        ok: NDArray[np.bool_] = np.asarray(p_ok & d_ok, dtype=bool)
+        if np.any(ok):
+            ok[ok] = (np.linalg.eigvals(A[ok]).real < 0).all(axis=-1)
+        return ok
+
+    def gain_map(self) -> tuple[Array, Array, Array]:
+        """(y0, M, limits): the 12 entries of P and D are y0 + M k, each bounded by its limit."""
+        y0 = self.c[36:]
+        M = self.W[:, 36:].T
+        cfg = self.objective
+        lim = np.concatenate([np.full(6, cfg.p_limit_nm_per_rad), np.full(6, cfg.d_limit_nm_s_per_rad)])
+        return y0, M, lim
+
+
+@dataclass(frozen=True)
+class LQRProblem:
+    """J of the 24 log-Cholesky weight variables through the Riccati gain."""
+
+    A: Array
+    B: Array
+    objective: ObjectiveConfig
+
+    n_variables = N_WEIGHT_VARIABLES
+
+    @classmethod
+    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> LQRProblem:
+        A, B = open_loop(linear_plant(model, friction_mode))
+        return cls(A=A, B=B, objective=objective)
+
+    def gain(self, x: ArrayLike) -> Array:
+        """K (2x6) of u = -K [q - q0; qdot]."""
+        Q, R = weights_from_vector(x)
+        return lqr_gain(self.A, self.B, Q, R)[0]
+
+    def evaluate(self, x: ArrayLike) -> Evaluation:
+        K = self.gain(x)
+        A = self.A - self.B @ K
+        eig = np.linalg.eigvals(A)
+        # Eq. 20 Jacobians of u = -P (q - q0) - D qdot
+        P, D = -K[:, :3], -K[:, 3:]
+        return Evaluation(objective_terms(eig, P, D, self.objective), eig, A, P, D)
+
+    def value(self, x: Array) -> float:
+        if not np.all(np.isfinite(x)):
+            return CARE_FAILURE_J
+        try:
+            return self.evaluate(x).terms.J
+        except SynthesisError:
+            return CARE_FAILURE_J
+
+    def feasible_batch(self, X: Array) -> NDArray[np.bool_]:
+        out = np.zeros(len(X), dtype=bool)
+        for i, x in enumerate(X):
+            try:
+                out[i] = self.evaluate(x).ok
+            except SynthesisError:
+                out[i] = False
+        return out
+
+
+Problem = MBCProblem | LQRProblem
+
+
+def build_problem(model: Model, kind: str, friction_mode: str, objective: ObjectiveConfig) -> Problem:
+    """The problem of one synthesis type, linearised in ``friction_mode``.
+
+    Parameters
+    ----------
+    model : Model
+        The plant model.
+    kind : str
+        ``"mbc"`` or ``"lqr"``.
+    friction_mode : str
+        How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
+    objective : ObjectiveConfig
+        The weights and limits of Eq. 18-19.
+    """
+    if kind == "mbc":
+        return MBCProblem.build(model, friction_mode, objective)
+    if kind == "lqr":
+        return LQRProblem.build(model, friction_mode, objective)
+    raise SynthesisError(f"--type: expected one of {', '.join(SYNTHESIS_TYPES)}, got {kind!r}")
+
+
+def controller_of(model: Model, problem: Problem, x: ArrayLike) -> Controller:
+    """The controller a decision vector stands for.
+
+    Parameters
+    ----------
+    model : Model
+        The model the controller runs on (the MBC's momentum terms use it).
+    problem : MBCProblem or LQRProblem
+        The problem ``x`` belongs to.
+    x : array_like
+        The decision vector (8 gains, or 24 weight variables).
+    """
+    xa = np.asarray(x, dtype=float)
+    if isinstance(problem, MBCProblem):
+        return MomentumController(model, MBCGains.from_array(xa))
+    K = problem.gain(xa)
+    return LinearController(K[:, :3], K[:, 3:])
