@@ -36,13 +36,14 @@ from pathlib import Path
 import numpy as np
 
 from orthosis_cli.api import load_model
-from orthosis_cli.artefacts import Provenance
+from orthosis_cli.artefacts import VIABILITY_KIND, Provenance
 from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import load_controller, read_spec, spec_to_mapping
 from orthosis_cli.model.plant import Plant
 from orthosis_cli.parallel import LocalExecutor, SerialExecutor
 from orthosis_cli.sim import integrate
 from orthosis_cli.sim import viability as vb
+from orthosis_cli.sim import viability_store as vs
 from orthosis_cli.sim.metrics import compute
 
 PAPER = Path(__file__).resolve().parent.parent / "configs" / "paper"
@@ -96,11 +97,11 @@ def engine_cost(model, ctl, cfg, knee, hip, repeats: int = 3):  # type: ignore[n
 
 def run_workers(model, ctl, spec_yaml, cfg, workers: int, tmp: Path) -> float:  # type: ignore[no-untyped-def]
     out = tmp / f"w{workers}.h5"
-    prov = Provenance(kind=vb.VIABILITY_KIND, config_yaml=dump_yaml(cfg))
+    prov = Provenance(kind=VIABILITY_KIND, config_yaml=dump_yaml(cfg))
     ex = SerialExecutor() if workers == 1 else LocalExecutor(workers)
     t0 = time.perf_counter()
     with ex:
-        vb.run(model, ctl, cfg, out, prov, controller_yaml=spec_yaml, executor=ex, overwrite=True)
+        vs.run(model, ctl, cfg, out, prov, controller_yaml=spec_yaml, executor=ex, overwrite=True)
     return time.perf_counter() - t0
 
 

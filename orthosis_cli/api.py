@@ -1,90 +1,92 @@
-"""Load and save artefacts as typed objects: the Python API behind ``orthosis_cli.load``."""
+"""Artefacts as typed objects: the Python API behind ``orthosis_cli.load``.
+
+:data:`KINDS` is the one table of artefact kinds: for each kind (the strings
+are defined once, in :mod:`orthosis_cli.artefacts`) what it holds and the
+function that reads it.  Loaders are named as ``module:function`` and imported
+only when a file of that kind is loaded, so ``import orthosis_cli`` stays light.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import importlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from orthosis_cli import artefacts, config
+from orthosis_cli import artefacts
 from orthosis_cli.errors import ArtefactError
-from orthosis_cli.model import Model, ModelParams
+from orthosis_cli.model.io import PHI_NAMES, load_model, read_model_params, save_model
 
-MODEL_KIND = "orthosis/model"
-
-
-def read_model_params(path: str | Path, overrides: Sequence[str] = ()) -> ModelParams:
-    """Model parameters from a model YAML (hand-written or written by ``assemble``) or HDF5."""
-    p = Path(path)
-    data = artefacts.read_body(p, MODEL_KIND, "model_yaml")
-    config.check_override_keys(ModelParams, overrides, "--model-set")
-    data = config.apply_overrides(data, overrides, str(p))
-    return config.from_mapping(ModelParams, data, str(p))
+__all__ = ["KINDS", "PHI_NAMES", "Kind", "load", "load_model", "read_model_params", "save_model"]
 
 
-def load_model(path: str | Path, overrides: Sequence[str] = ()) -> Model:
-    """A :class:`~orthosis_cli.model.Model` from a model artefact."""
-    from orthosis_cli.errors import ModelError
+@dataclass(frozen=True)
+class Kind:
+    """One artefact kind: what it holds, and ``module:function`` that reads it into a typed object."""
 
-    params = read_model_params(path, overrides)
-    try:
-        return Model(params)
-    except ModelError as exc:
-        raise ModelError(f"{path}: {exc}") from None
+    description: str
+    loader: str
+    returns: str
 
-
-def save_model(model: Model, path: str | Path, prov: artefacts.Provenance, overwrite: bool = False) -> Path:
-    """Write a model as YAML (hand-editable) or HDF5, by the suffix of ``path``."""
-    p = Path(path)
-    body = config.to_mapping(model.params)
-    if artefacts.has_hdf5_suffix(p):
-        import numpy as np
-
-        with artefacts.write_h5(p, prov, overwrite) as fh:
-            fh["model_yaml"] = model.to_yaml()
-            fh["phi"] = model.phi_full
-            fh["phi"].attrs["names"] = ",".join(PHI_NAMES)
-            se = model.params.standard_errors
-            if se is not None and se.phi is not None:
-                fh["phi_std"] = np.asarray(se.phi)
-        return p
-    return artefacts.write_yaml_artefact(p, prov, body, overwrite)
+    def load(self, path: Path) -> Any:
+        """Read ``path`` with this kind's loader."""
+        module, _, name = self.loader.partition(":")
+        return getattr(importlib.import_module(module), name)(path)
 
 
-PHI_NAMES = tuple(f"phi{i}" for i in range(1, 15))
-
-_LOADERS: dict[str, Callable[[Path], Any]] = {}
-
-
-def register(kind: str) -> Callable[[Callable[[Path], Any]], Callable[[Path], Any]]:
-    """Register the loader that :func:`load` uses for one artefact kind."""
-
-    def deco(fn: Callable[[Path], Any]) -> Callable[[Path], Any]:
-        _LOADERS[kind] = fn
-        return fn
-
-    return deco
-
-
-register(MODEL_KIND)(load_model)
-
-
-def _import_loaders() -> None:
-    # modules that register loaders for their own kinds
-    import importlib
-
-    for mod in ("orthosis_cli.control.controllers", "orthosis_cli.sim.simulate", "orthosis_cli.sim.viability"):
-        importlib.import_module(mod)
+KINDS: dict[str, Kind] = {
+    artefacts.MODEL_KIND: Kind(
+        "triple-pendulum model (Table 6, ankle stiffness, assumptions)", "orthosis_cli.model.io:load_model", "Model"
+    ),
+    artefacts.CONTROLLER_KIND: Kind(
+        "controller gains (mbc, linearized-mbc, linear, passive)",
+        "orthosis_cli.control.controllers:read_spec",
+        "ControllerSpec",
+    ),
+    artefacts.ANKLE_PARAMS_KIND: Kind(
+        "identified ankle stiffness (Eq. 8, Table 3)", "orthosis_cli.identify.params:read_ankle_params", "AnkleParams"
+    ),
+    artefacts.SHANK_PARAMS_KIND: Kind(
+        "identified shank model (Eq. 9, Table 4)", "orthosis_cli.identify.params:read_shank_params", "ShankParams"
+    ),
+    artefacts.THIGH_TORSO_PARAMS_KIND: Kind(
+        "identified thigh-torso model (Eq. 10, Table 5)",
+        "orthosis_cli.identify.params:read_thigh_torso_params",
+        "ThighTorsoParams",
+    ),
+    artefacts.SYNTHESIS_KIND: Kind(
+        "gain synthesis result with every start",
+        "orthosis_cli.control.synthesis:read_synthesis",
+        "SynthesisArtefact",
+    ),
+    artefacts.TRAJECTORY_KIND: Kind(
+        "closed-loop simulation", "orthosis_cli.sim.simulate:read_trajectory", "Trajectory"
+    ),
+    artefacts.VIABILITY_KIND: Kind(
+        "viability map over initial conditions", "orthosis_cli.sim.viability_store:read_map", "ViabilityMap"
+    ),
+    artefacts.RIG_RUN_KIND: Kind("run of the virtual rig", "orthosis_cli.rig.recorder:read_run", "RigRun"),
+    artefacts.DATASET_KIND: Kind(
+        "identification dataset (ankle-load, shank-release or thigh-torso-excitation)",
+        "orthosis_cli.identify.data:read_dataset",
+        "AnkleData, ShankData or ThighTorsoData",
+    ),
+}
 
 
 def load(path: str | Path) -> Any:
-    """The typed object for any artefact, chosen by its ``kind``."""
+    """The typed object for any artefact, chosen by its ``kind`` (see :data:`KINDS`).
+
+    Parameters
+    ----------
+    path : str or Path
+        An artefact written by this tool, or a hand-written YAML with a ``kind``.
+    """
     p = Path(path)
-    _import_loaders()
     kind = artefacts.artefact_kind(p)
     if kind is None:
         raise ArtefactError(f"{p}: has no 'kind'; load it with a specific loader (e.g. load_model)")
-    loader = _LOADERS.get(kind)
-    if loader is None:
-        return artefacts.describe(p)
-    return loader(p)
+    entry = KINDS.get(kind)
+    if entry is None:
+        raise ArtefactError(f"{p}: unknown kind {kind!r} (this tool reads: {', '.join(KINDS)})")
+    return entry.load(p)

@@ -85,14 +85,15 @@ def test_sigterm_during_a_viability_map_keeps_the_finished_chunks_for_resume(
 ) -> None:
     from dataclasses import replace
 
-    from orthosis_cli.artefacts import Provenance
+    from orthosis_cli.artefacts import VIABILITY_KIND, Provenance
     from orthosis_cli.config import dump_yaml
     from orthosis_cli.sim import viability as vb
+    from orthosis_cli.sim import viability_store as vs
 
     cfg = replace(vb.ViabilityConfig(), grid=replace(vb.GridConfig(), knee_points=25, hip_points=25), chunk_cells=16)
     ctrl = load_controller(paper_dir / "mbc.yaml", model)
     yaml_text = (paper_dir / "mbc.yaml").read_text()
-    prov = Provenance(kind=vb.VIABILITY_KIND, config_yaml=dump_yaml(cfg))
+    prov = Provenance(kind=VIABILITY_KIND, config_yaml=dump_yaml(cfg))
     out = tmp_path / "map.h5"
 
     def progress(done: int, total: int) -> None:  # SIGTERM arrives while the fourth chunk is awaited
@@ -100,12 +101,12 @@ def test_sigterm_during_a_viability_map_keeps_the_finished_chunks_for_resume(
             os.kill(os.getpid(), signal.SIGTERM)
 
     with pytest.raises(InterruptedRunError, match=r"chunks kept in .*--resume") as info:
-        vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, progress=progress)
+        vs.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, progress=progress)
     assert info.value.exit_code == 143
-    with h5py.File(vb.partial_path(out)) as fh:
+    with h5py.File(vs.partial_path(out)) as fh:
         done = int(fh["chunk_done"][()].sum())
     assert done == 3 < _n_chunks(cfg)
-    r = vb.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, resume=True)
+    r = vs.run(model, ctrl, cfg, out, prov, controller_yaml=yaml_text, resume=True)
     assert r.chunks_run == _n_chunks(cfg) - done and out.exists()
 
 

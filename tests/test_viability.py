@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from orthosis_cli.artefacts import Provenance
+from orthosis_cli.artefacts import VIABILITY_KIND, Provenance
 from orthosis_cli.cli.app import app
 from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller, load_controller, read_spec, spec_to_mapping
@@ -19,6 +19,7 @@ from orthosis_cli.errors import ConfigError, InterruptedRunError, OutputExistsEr
 from orthosis_cli.model import Model
 from orthosis_cli.parallel import LocalExecutor, SerialExecutor
 from orthosis_cli.sim import viability as vb
+from orthosis_cli.sim import viability_store as vs
 
 runner = CliRunner()
 DATASETS = ("outcome", *vb.CELL_DATASETS, "chunk_done", "knee_deg", "hip_deg")
@@ -42,10 +43,10 @@ def _ctl(model: Model, paper_dir: Path, name: str = "mbc") -> tuple[Controller, 
     return load_controller(paper_dir / f"{name}.yaml", model), dump_yaml(spec_to_mapping(spec))
 
 
-def _run(model: Model, paper_dir: Path, out: Path, cfg: vb.ViabilityConfig = SMALL, **kw: object) -> vb.ViabilityRun:
+def _run(model: Model, paper_dir: Path, out: Path, cfg: vb.ViabilityConfig = SMALL, **kw: object) -> vs.ViabilityRun:
     ctl, yaml_text = _ctl(model, paper_dir)
-    prov = Provenance(kind=vb.VIABILITY_KIND, config_yaml=dump_yaml(cfg))
-    return vb.run(model, ctl, cfg, out, prov, controller_yaml=yaml_text, **kw)  # type: ignore[arg-type]
+    prov = Provenance(kind=VIABILITY_KIND, config_yaml=dump_yaml(cfg))
+    return vs.run(model, ctl, cfg, out, prov, controller_yaml=yaml_text, **kw)  # type: ignore[arg-type]
 
 
 def _read(path: Path) -> dict[str, np.ndarray]:
@@ -114,10 +115,10 @@ def test_shards_merge_equal_unsharded_bit_for_bit(model: Model, paper_dir: Path,
     for k in (1, 2, 3):
         sp = tmp_path / f"s{k}.h5"
         r = _run(model, paper_dir, sp, shard=(k, 3))
-        assert r.chunks_total == len(vb.shard_chunks(7, (k, 3)))
+        assert r.chunks_total == len(vs.shard_chunks(7, (k, 3)))
         shards.append(sp)
     merged = tmp_path / "merged.h5"
-    vb.merge(list(reversed(shards)), merged, Provenance(kind=vb.VIABILITY_KIND))
+    vs.merge(list(reversed(shards)), merged, Provenance(kind=VIABILITY_KIND))
     _assert_bitwise_equal(_read(merged), _read(whole))
     with h5py.File(merged, "r") as a, h5py.File(whole, "r") as b:
         assert dict(a["fractions"].attrs) == dict(b["fractions"].attrs)
@@ -134,18 +135,18 @@ def test_merge_refuses_shards_of_different_maps_missing_or_overlapping(
     _run(model, paper_dir, s2, shard=(2, 2))
     other = tmp_path / "other.h5"
     _run(model, paper_dir, other, cfg=replace(SMALL, duration_s=0.5), shard=(2, 2))
-    prov = Provenance(kind=vb.VIABILITY_KIND)
+    prov = Provenance(kind=VIABILITY_KIND)
     with pytest.raises(ConfigError, match=r"shard of a different map \(its config differs"):
-        vb.merge([s1, other], tmp_path / "m.h5", prov)
+        vs.merge([s1, other], tmp_path / "m.h5", prov)
     with pytest.raises(ConfigError, match="shards missing: 2/2"):
-        vb.merge([s1], tmp_path / "m.h5", prov)
+        vs.merge([s1], tmp_path / "m.h5", prov)
     with pytest.raises(ConfigError, match="overlaps"):
-        vb.merge([s1, s2, s1], tmp_path / "m.h5", prov)
+        vs.merge([s1, s2, s1], tmp_path / "m.h5", prov)
     mlqr = tmp_path / "lqr.h5"
     ctl, yaml_text = _ctl(model, paper_dir, "lqr")
-    vb.run(model, ctl, SMALL, mlqr, prov, controller_yaml=yaml_text, shard=(2, 2))
+    vs.run(model, ctl, SMALL, mlqr, prov, controller_yaml=yaml_text, shard=(2, 2))
     with pytest.raises(ConfigError, match="its controller differs"):
-        vb.merge([s1, mlqr], tmp_path / "m.h5", prov)
+        vs.merge([s1, mlqr], tmp_path / "m.h5", prov)
     assert not (tmp_path / "m.h5").exists()
 
 
@@ -153,7 +154,7 @@ def test_resume_after_interruption_equals_uninterrupted_run(model: Model, paper_
     whole = tmp_path / "whole.h5"
     _run(model, paper_dir, whole)
     out = tmp_path / "map.h5"
-    part = vb.partial_path(out)
+    part = vs.partial_path(out)
     with pytest.raises(InterruptedRunError, match="3 of 7 chunks kept"):
         _run(model, paper_dir, out, stop_after=3)
     assert part.exists() and not out.exists()

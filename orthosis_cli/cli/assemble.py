@@ -55,7 +55,9 @@ def main(
             read_params(AnkleParams, ankle),
             cfg,
         )
-        prov = artefacts.Provenance.for_inputs(api.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg))
+        prov = artefacts.Provenance.for_inputs(
+            artefacts.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg)
+        )
         api.save_model(model, out, prov, overwrite)
         phi = model.phi_full.tolist()
         if json_:

@@ -21,15 +21,15 @@ def main(
     """Merge shards of one viability map; refuses shards of different grids, configs, models or controllers."""
     with cli_errors(debug):
         from orthosis_cli import artefacts
-        from orthosis_cli.sim import viability as vb
+        from orthosis_cli.sim import viability_store as vs
 
         artefacts.check_outputs(overwrite, out, plot)
-        prov = artefacts.Provenance.for_inputs(vb.VIABILITY_KIND, list(shards))
-        res = vb.merge(shards, out, prov, overwrite)
+        prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
+        res = vs.merge(shards, out, prov, overwrite)
         if plot is not None:
             from orthosis_cli import plots
 
-            plots.viability_figure(vb.read_map(out), plot)
+            plots.viability_figure(vs.read_map(out), plot)
         if json_:
             emit_json({"out": str(out), "fractions": res.fractions})
             return

@@ -52,30 +52,31 @@ def main(
         from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
         from orthosis_cli.parallel import make_executor
         from orthosis_cli.sim import viability as vb
+        from orthosis_cli.sim import viability_store as vs
 
         cfg = load(vb.ViabilityConfig, config, overrides(set_))
-        sh = vb.parse_shard(shard)
+        sh = vs.parse_shard(shard)
         mo = overrides(model_set)
         m = load_model(model, mo)
         spec = read_spec(controller)
         ctl = make_controller(spec, m)
         spec_yaml = dump_yaml(spec_to_mapping(spec))
         prov = artefacts.Provenance.for_inputs(
-            vb.VIABILITY_KIND,
+            artefacts.VIABILITY_KIND,
             [model, controller, config],
             dump_yaml(cfg),
             model_overrides=mo,
             controller_spec=spec_to_mapping(spec),
         )
         artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
-        if resume and not vb.partial_path(out).exists():
-            typer.echo(f"note: --resume: no {vb.partial_path(out)} to continue; starting a fresh run", err=True)
+        if resume and not vs.partial_path(out).exists():
+            typer.echo(f"note: --resume: no {vs.partial_path(out)} to continue; starting a fresh run", err=True)
         if plot is not None:
             from orthosis_cli import plots
 
             plots.require()
         with make_executor(workers, dask) as ex, ProgressBar("chunks") as bar:
-            res = vb.run(
+            res = vs.run(
                 m,
                 ctl,
                 cfg,
@@ -92,7 +93,7 @@ def main(
             if sh == (1, 1):
                 from orthosis_cli import plots
 
-                plots.viability_figure(vb.read_map(out), plot, title=ctl.name)
+                plots.viability_figure(vs.read_map(out), plot, title=ctl.name)
             else:
                 typer.echo("note: --plot skipped for a shard; use `orthosis merge ... --plot`", err=True)
         if json_:

@@ -22,13 +22,14 @@ from typing import Any, Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orthosis_cli import artefacts
 from orthosis_cli.config import FieldError, require
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.pendulum import as_array, link_rows
 
 Array = NDArray[Any]
 
-CONTROLLER_KIND = "orthosis/controller"
+CONTROLLER_KIND = artefacts.CONTROLLER_KIND
 CONTROLLER_TYPES = ("mbc", "linearized-mbc", "linear", "passive")
 
 #: the order of the eight MBC decision variables
@@ -226,10 +227,10 @@ def make_controller(spec: ControllerSpec, model: Model) -> Controller:
 
 def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> ControllerSpec:
     """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis)."""
-    from orthosis_cli import artefacts, config
+    from orthosis_cli import config
 
     p = Path(path)
-    data = artefacts.read_body(p, (CONTROLLER_KIND, "orthosis/synthesis"), "spec_yaml")
+    data = artefacts.read_body(p, (artefacts.CONTROLLER_KIND, artefacts.SYNTHESIS_KIND), "spec_yaml")
     data = config.apply_overrides(data, overrides, str(p))
     return config.from_mapping(ControllerSpec, data, str(p))
 
@@ -249,12 +250,3 @@ def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
 
 def load_controller(path: str | Path, model: Model) -> Controller:
     return make_controller(read_spec(path), model)
-
-
-def _register() -> None:
-    from orthosis_cli.api import register
-
-    register(CONTROLLER_KIND)(read_spec)
-
-
-_register()

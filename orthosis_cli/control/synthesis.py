@@ -342,3 +342,67 @@ def write_result(
             g.attrs["screen_passed"] = bool(result.screen.passed[result.chosen_index])
         tmp_yaml.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), encoding="utf-8")
     return out_p, yaml_p
+
+
+@dataclass
+class SynthesisArtefact:
+    """An ``orthosis/synthesis`` artefact in memory."""
+
+    #: the chosen controller (the same spec as the YAML copy)
+    spec: ControllerSpec
+    #: ``mbc`` or ``lqr``
+    synthesis_type: str
+    seed: int
+    #: J of the chosen start and its parts (Eq. 18-19)
+    J: dict[str, float]
+    eigenvalues: Array
+    A: Array
+    P: Array
+    D: Array
+    #: per start: start_points, final_points, J, iterations, evaluations, feasible
+    starts: dict[str, Array]
+    #: per start and screen run: outcome (codes of outcome_names), peaks, settling, ZMP, passed; None if unscreened
+    screen: dict[str, Any] | None
+    attrs: dict[str, Any]
+
+
+def read_synthesis(path: str | Path) -> SynthesisArtefact:
+    """Read an ``orthosis/synthesis`` artefact.
+
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 file that ``orthosis synthesize --out`` wrote.
+    """
+    from orthosis_cli import artefacts
+    from orthosis_cli.control.controllers import read_spec
+    from orthosis_cli.errors import ArtefactError
+
+    spec = read_spec(path)
+    with artefacts.open_h5(path, artefacts.SYNTHESIS_KIND) as fh:
+        try:
+            g = fh["chosen"]
+            eig = g["eigenvalues"][()]
+            s = fh["starts"]
+            starts = {k: s[k][()] for k in s if k != "screen"}
+            screen = None
+            if "screen" in s:
+                scr = s["screen"]
+                screen = {k: scr[k][()] for k in scr}
+                screen.update({k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in scr.attrs.items()})
+            attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()}
+            return SynthesisArtefact(
+                spec=spec,
+                synthesis_type=str(attrs.get("synthesis_type", "")),
+                seed=int(attrs.get("seed", 0)),
+                J={k: float(v) for k, v in g["J"].attrs.items()},
+                eigenvalues=eig[:, 0] + 1j * eig[:, 1],
+                A=g["A"][()],
+                P=g["P"][()],
+                D=g["D"][()],
+                starts=starts,
+                screen=screen,
+                attrs=attrs,
+            )
+        except KeyError as exc:
+            raise ArtefactError(f"{path}: synthesis artefact lacks {exc}") from None

@@ -23,11 +23,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import artefacts
 from orthosis_cli.errors import DataError, InputNotFoundError
 
 Array = NDArray[Any]
 
-DATASET_KIND = "orthosis/dataset"
+DATASET_KIND = artefacts.DATASET_KIND
 EXPERIMENTS = ("ankle-load", "shank-release", "thigh-torso-excitation")
 
 #: required (and optional) CSV columns per experiment
@@ -280,3 +281,22 @@ def read_thigh_torso(path: str | Path, *, max_angle_span_rad: float = math.pi, m
     check_radians(src, "thigh angle (q_rad[:, 0])", q[:, 0], max_angle_span_rad)
     check_radians(src, "hip angle (q_rad[:, 1])", q[:, 1], max_angle_span_rad)
     return ThighTorsoData(t=t, q=q, u=u, source=src)
+
+
+def read_dataset(path: str | Path) -> AnkleData | ShankData | ThighTorsoData:
+    """Read an ``orthosis/dataset`` artefact by its ``experiment`` attribute, with the default checks.
+
+    Parameters
+    ----------
+    path : str or Path
+        An HDF5 dataset written by ``run-rig`` (or by hand, in the same layout).
+    """
+    with artefacts.open_h5(path, DATASET_KIND) as fh:
+        experiment = str(fh.attrs.get("experiment", ""))
+    if experiment == "ankle-load":
+        return read_ankle(path)
+    if experiment == "shank-release":
+        return read_shank(path)
+    if experiment == "thigh-torso-excitation":
+        return read_thigh_torso(path)
+    raise DataError(f"{path}: experiment {experiment!r}: expected one of {', '.join(EXPERIMENTS)}")

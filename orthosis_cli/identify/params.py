@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from orthosis_cli import artefacts
 from orthosis_cli.config import FieldError, finite, non_negative, positive
 from orthosis_cli.model.params import AnkleStiffness, Assumptions, Links
 
@@ -104,19 +105,34 @@ class ThighTorsoParams:
 
 
 PARAM_KINDS: dict[type, str] = {
-    AnkleParams: "orthosis/ankle-params",
-    ShankParams: "orthosis/shank-params",
-    ThighTorsoParams: "orthosis/thigh-torso-params",
+    AnkleParams: artefacts.ANKLE_PARAMS_KIND,
+    ShankParams: artefacts.SHANK_PARAMS_KIND,
+    ThighTorsoParams: artefacts.THIGH_TORSO_PARAMS_KIND,
 }
 
 
 def read_params(cls: type[T], path: str | Path) -> T:
     """Read a parameter set from an identify artefact (HDF5) or a hand-written YAML."""
-    from orthosis_cli import artefacts, config
+    from orthosis_cli import config
 
     p = Path(path)
     data = artefacts.read_body(p, PARAM_KINDS[cls], "params_yaml")
     return config.from_mapping(cls, data, str(p))
+
+
+def read_ankle_params(path: str | Path) -> AnkleParams:
+    """:func:`read_params` of Table 3's parameters (kind ``orthosis/ankle-params``)."""
+    return read_params(AnkleParams, path)
+
+
+def read_shank_params(path: str | Path) -> ShankParams:
+    """:func:`read_params` of Table 4's parameters (kind ``orthosis/shank-params``)."""
+    return read_params(ShankParams, path)
+
+
+def read_thigh_torso_params(path: str | Path) -> ThighTorsoParams:
+    """:func:`read_params` of Table 5's parameters (kind ``orthosis/thigh-torso-params``)."""
+    return read_params(ThighTorsoParams, path)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orthosis_cli.artefacts import open_h5
+from orthosis_cli.artefacts import DATASET_KIND, RIG_RUN_KIND, open_h5
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
@@ -22,7 +22,7 @@ def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
         import matplotlib.pyplot as plt
     except ModuleNotFoundError:
         raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
-    with open_h5(run, "orthosis/rig-run") as fh:
+    with open_h5(run, RIG_RUN_KIND) as fh:
         t = np.asarray(fh["host/t_s"])
         q = np.asarray(fh["host/q"])[:, 0]
         qd = np.asarray(fh["host/qd"])[:, 0]
@@ -80,7 +80,7 @@ def plot_dataset(path: str | Path, out: str | Path) -> Path:
         import matplotlib.pyplot as plt
     except ModuleNotFoundError:
         raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
-    with open_h5(path, "orthosis/dataset") as fh:
+    with open_h5(path, DATASET_KIND) as fh:
         exp = str(fh.attrs["experiment"])
         if exp == "ankle-load":
             fig, ax = plt.subplots(figsize=(5.5, 4))

@@ -23,13 +23,15 @@ from __future__ import annotations
 
 import json
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import can
 import numpy as np
 
-from orthosis_cli.artefacts import Provenance, check_output
+from orthosis_cli.artefacts import RIG_RUN_KIND, Provenance, check_output, open_h5
+from orthosis_cli.errors import ArtefactError
 
 
 class RunRecorder:
@@ -141,3 +143,51 @@ class Trace:
 
     def close(self) -> None:
         self.writer.stop()
+
+
+@dataclass
+class RigRun:
+    """A rig-run artefact in memory: per-period rows of the host (and the device's truth), events, metrics."""
+
+    host: dict[str, Any]
+    truth: dict[str, Any]
+    events: list[dict[str, Any]]
+    metrics: dict[str, dict[str, Any]]
+    attrs: dict[str, Any]
+    complete: bool
+
+
+def read_run(path: str | Path) -> RigRun:
+    """Read an ``orthosis/rig-run`` artefact (a run cut short reads too: check ``complete``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The run's HDF5 file.
+    """
+    import h5py
+
+    with open_h5(path, RIG_RUN_KIND) as fh:
+
+        def group(name: str) -> dict[str, Any]:
+            g = fh.get(name)
+            if not isinstance(g, h5py.Group):
+                return {}
+            return {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)}
+
+        events = [json.loads(e) for e in fh["events"].asstr()[()]] if "events" in fh else []
+        metrics: dict[str, dict[str, Any]] = {}
+        if "metrics" in fh:
+            for name, g in fh["metrics"].items():
+                metrics[name] = {k: (v.item() if hasattr(v, "item") else v) for k, v in g.attrs.items()}
+        attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()}
+        if "host" not in fh:
+            raise ArtefactError(f"{path}: rig-run artefact lacks the /host group")
+        return RigRun(
+            host=group("host"),
+            truth=group("truth"),
+            events=events,
+            metrics=metrics,
+            attrs=attrs,
+            complete=bool(attrs.get("complete", False)),
+        )

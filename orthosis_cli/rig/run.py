@@ -30,8 +30,8 @@ from orthosis_cli.rig.sensors import Instruments
 from orthosis_cli.rig.transports import Transport, open_bus
 from orthosis_cli.sim.metrics import trajectory_metrics
 
-RUN_KIND = "orthosis/rig-run"
-DATASET_KIND = "orthosis/dataset"
+RUN_KIND = artefacts.RIG_RUN_KIND
+DATASET_KIND = artefacts.DATASET_KIND
 
 
 @dataclass(frozen=True)

@@ -232,4 +232,3 @@ def make_screen(model: Model, cfg: ScreenConfig) -> ScreenFn:
         return screen_starts(model, problem, starts, cfg)
 
     return screen
-

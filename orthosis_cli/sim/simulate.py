@@ -20,6 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import artefacts
 from orthosis_cli.config import FieldError, finite, positive, require
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
@@ -30,7 +31,7 @@ from orthosis_cli.sim.metrics import Metrics, MetricThresholds, trajectory_metri
 
 Array = NDArray[Any]
 
-TRAJECTORY_KIND = "orthosis/trajectory"
+TRAJECTORY_KIND = artefacts.TRAJECTORY_KIND
 
 #: the crouched, balanced start of Sect. 4.1 (knee, hip; the ankle follows from Eq. 21)
 CROUCHED_KNEE_DEG = -23.6
@@ -179,8 +180,6 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
 
 def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: bool = False) -> Path:
     """Write a trajectory artefact (kind ``orthosis/trajectory``)."""
-    from orthosis_cli import artefacts
-
     with artefacts.write_h5(path, prov, overwrite) as fh:
         fh["t"] = traj.t
         fh["t"].attrs["units"] = "s"
@@ -210,8 +209,6 @@ def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: b
 
 def read_trajectory(path: str | Path) -> Trajectory:
     """A :class:`Trajectory` from an ``orthosis/trajectory`` artefact."""
-    from orthosis_cli import artefacts
-
     with artefacts.open_h5(path, TRAJECTORY_KIND) as fh:
         try:
             d = json.loads(fh["metrics"].attrs["json"])
@@ -233,12 +230,3 @@ def read_trajectory(path: str | Path) -> Trajectory:
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: trajectory artefact lacks {exc}") from None
-
-
-def _register() -> None:
-    from orthosis_cli.api import register
-
-    register(TRAJECTORY_KIND)(read_trajectory)
-
-
-_register()

@@ -1,0 +1,416 @@
+r"""The viability map as a file: chunks streamed to ``OUT.partial.h5``, resume, shards and merge.
+
+Chunks of :func:`orthosis_cli.sim.viability.run_chunk` run on any executor of
+:mod:`orthosis_cli.parallel` and stream into ``OUT.partial.h5`` as they finish;
+the file is renamed to ``OUT`` when every chunk of the run (or of its shard) is
+done.  A shard ``K/N`` computes the chunks with ``chunk % N == K - 1``;
+:func:`merge` combines shards into the same map as one run.  Everything that
+must match for chunks to belong to one map is a :class:`RunIdentity`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.artefacts import VIABILITY_KIND
+from orthosis_cli.config import dump_yaml
+from orthosis_cli.control.controllers import Controller
+from orthosis_cli.errors import ArtefactError, ConfigError, InterruptedRunError, OutputExistsError
+from orthosis_cli.interrupts import deferred_interrupts
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant
+from orthosis_cli.sim import kernel
+from orthosis_cli.sim.viability import (
+    CELL_DATASETS,
+    NOT_DONE,
+    OUTCOME_NAMES,
+    ViabilityConfig,
+    initial_states,
+    kernel_args,
+    run_chunk,
+)
+
+Array = NDArray[Any]
+
+
+# -- identity of a run ----------------------------------------------------------------------------
+
+
+def _sha(text: str | bytes) -> str:
+    return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
+
+
+@dataclass(frozen=True)
+class RunIdentity:
+    """What must match for chunks to belong to the same map."""
+
+    grid_sha256: str
+    config_sha256: str
+    model_sha256: str
+    controller_sha256: str
+    n_chunks: int
+
+    @classmethod
+    def of(cls, model: Model, controller_yaml: str, cfg: ViabilityConfig) -> RunIdentity:
+        knee, hip = cfg.grid.axes()
+        n = knee.size * hip.size
+        return cls(
+            grid_sha256=_sha(knee.tobytes() + hip.tobytes()),
+            config_sha256=_sha(dump_yaml(cfg)),
+            model_sha256=model.digest(),
+            controller_sha256=_sha(controller_yaml),
+            n_chunks=-(-n // cfg.chunk_cells),
+        )
+
+    def attrs(self) -> dict[str, Any]:
+        return {
+            "grid_sha256": self.grid_sha256,
+            "config_sha256": self.config_sha256,
+            "model_sha256": self.model_sha256,
+            "controller_sha256": self.controller_sha256,
+            "n_chunks": self.n_chunks,
+        }
+
+    @classmethod
+    def from_attrs(cls, attrs: Any, path: Path) -> RunIdentity:
+        try:
+            return cls(
+                grid_sha256=str(attrs["grid_sha256"]),
+                config_sha256=str(attrs["config_sha256"]),
+                model_sha256=str(attrs["model_sha256"]),
+                controller_sha256=str(attrs["controller_sha256"]),
+                n_chunks=int(attrs["n_chunks"]),
+            )
+        except KeyError as exc:
+            raise ArtefactError(f"{path}: viability artefact lacks the {exc} attribute") from None
+
+    def mismatch(self, other: RunIdentity) -> str | None:
+        for name, what in (
+            ("grid_sha256", "grid"),
+            ("config_sha256", "config"),
+            ("model_sha256", "model"),
+            ("controller_sha256", "controller"),
+            ("n_chunks", "chunking"),
+        ):
+            if getattr(self, name) != getattr(other, name):
+                return what
+        return None
+
+
+def parse_shard(text: str | None) -> tuple[int, int]:
+    """``K/N`` (1-based) -> (K, N); None -> (1, 1)."""
+    if text is None:
+        return 1, 1
+    k, sep, n = text.partition("/")
+    try:
+        kk, nn = int(k), int(n)
+    except ValueError:
+        kk, nn = 0, 0
+    if not sep or nn < 1 or not 1 <= kk <= nn:
+        raise ConfigError(f"--shard {text!r}: expected K/N with 1 <= K <= N (e.g. 3/8)")
+    return kk, nn
+
+
+def shard_chunks(n_chunks: int, shard: tuple[int, int]) -> list[int]:
+    k, n = shard
+    return [c for c in range(n_chunks) if c % n == k - 1]
+
+
+def partial_path(out: Path) -> Path:
+    return out.with_name(out.stem + ".partial" + out.suffix)
+
+
+# -- the file --------------------------------------------------------------------------------------
+
+
+def _write_flat(ds: Any, start: int, values: Array, nk: int) -> None:
+    """Write flat cells [start, start + len) of a (n_hip, n_knee) dataset, row segment by row segment."""
+    pos = 0
+    c = start
+    while pos < values.size:
+        i, j = divmod(c, nk)
+        m = min(nk - j, values.size - pos)
+        ds[i, j : j + m] = values[pos : pos + m]
+        pos += m
+        c += m
+
+
+def _create(path: Path, prov: Any, ident: RunIdentity, cfg: ViabilityConfig, shard: tuple[int, int]) -> None:
+    import h5py
+
+    knee, hip = cfg.grid.axes()
+    tmp = path.with_name("." + path.name + ".tmp")
+    with h5py.File(tmp, "w") as fh:
+        for k, v in prov.as_attrs().items():
+            fh.attrs[k] = v
+        for k, v in ident.attrs().items():
+            fh.attrs[k] = v
+        fh.attrs["chunk_cells"] = cfg.chunk_cells
+        fh.attrs["shard"] = f"{shard[0]}/{shard[1]}"
+        fh.attrs["complete"] = False
+        fh["knee_deg"] = knee
+        fh["hip_deg"] = hip
+        shape = (hip.size, knee.size)
+        # chunked storage: each write touches a few rows
+        rows = max(1, min(hip.size, -(-cfg.chunk_cells // knee.size)))
+        o = fh.create_dataset("outcome", shape=shape, dtype=np.int8, fillvalue=NOT_DONE, chunks=(rows, knee.size))
+        o.attrs["names"] = json.dumps(list(OUTCOME_NAMES))
+        o.attrs["layout"] = "outcome[i, j] is the cell at hip_deg[i], knee_deg[j]"
+        for name in CELL_DATASETS:
+            fh.create_dataset(name, shape=shape, dtype=np.float64, fillvalue=np.nan, chunks=(rows, knee.size))
+        fh.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
+    os.replace(tmp, path)
+
+
+def _write_fractions(fh: Any) -> dict[str, float]:
+    outcome = fh["outcome"][()]
+    n = outcome.size
+    fr = {name: float(np.count_nonzero(outcome == code)) / n for code, name in enumerate(OUTCOME_NAMES)}
+    grp = fh.require_group("fractions")
+    for k, v in fr.items():
+        grp.attrs[k] = v
+    grp.attrs["n_cells"] = n
+    return fr
+
+
+@dataclass
+class ViabilityRun:
+    """Summary of a finished run (or shard)."""
+
+    out: Path
+    fractions: dict[str, float]
+    chunks_run: int
+    chunks_total: int
+    shard: tuple[int, int]
+
+
+def run(
+    model: Model,
+    controller: Controller,
+    cfg: ViabilityConfig,
+    out: str | Path,
+    prov: Any,
+    *,
+    controller_yaml: str,
+    executor: Any = None,
+    shard: tuple[int, int] = (1, 1),
+    resume: bool = False,
+    overwrite: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    stop_after: int | None = None,
+) -> ViabilityRun:
+    """Compute the map (or one shard of it) into ``out``, chunk by chunk through ``OUT.partial.h5``.
+
+    ``stop_after`` stops (as Ctrl-C does) after that many chunks finished in
+    this call, raising :class:`InterruptedRunError`; it makes interruption
+    deterministic for tests.
+    """
+    import h5py
+
+    from orthosis_cli.parallel import SerialExecutor
+
+    out = Path(out)
+    part = partial_path(out)
+    if out.exists() and not overwrite:
+        raise OutputExistsError(f"{out}: output exists (pass --overwrite to replace it)")
+    if not out.parent.exists():
+        raise ConfigError(f"{out}: output folder {out.parent} does not exist")
+    ident = RunIdentity.of(model, controller_yaml, cfg)
+    if part.exists() and not resume:
+        if not overwrite:
+            raise OutputExistsError(
+                f"{part}: an interrupted run left this file; pass --resume to continue it or --overwrite to restart"
+            )
+        part.unlink()
+    if resume and part.exists():
+        with h5py.File(part, "r") as fh:
+            found = RunIdentity.from_attrs(fh.attrs, part)
+            what = found.mismatch(ident)
+            if what is not None:
+                raise ConfigError(f"{part}: cannot resume, the {what} differs from this run's")
+            if str(fh.attrs.get("shard")) != f"{shard[0]}/{shard[1]}":
+                raise ConfigError(
+                    f"{part}: cannot resume, it is shard {fh.attrs.get('shard')}, not {shard[0]}/{shard[1]}"
+                )
+    else:
+        _create(part, prov, ident, cfg, shard)
+
+    knee_ax, hip_ax = cfg.grid.axes()
+    nk = knee_ax.size
+    n_cells = nk * hip_ax.size
+    mine = shard_chunks(ident.n_chunks, shard)
+    with h5py.File(part, "r") as fh:
+        done = fh["chunk_done"][()]
+    todo = [c for c in mine if not done[c]]
+    p = kernel.pack(Plant(model, cfg.plant), controller)
+    args = kernel_args(cfg)
+    C = cfg.chunk_cells
+
+    def task(c: int) -> tuple[int, Array, Array, tuple[Any, ...], ViabilityConfig]:
+        idx = np.arange(c * C, min((c + 1) * C, n_cells))
+        i, j = np.divmod(idx, nk)
+        return c, initial_states(model, knee_ax[j], hip_ax[i]), p, args, cfg
+
+    tasks = [task(c) for c in todo]
+    ex = executor if executor is not None else SerialExecutor()
+    n_done_before = len(mine) - len(todo)
+    finished = 0
+    if progress is not None:
+        progress(n_done_before, len(mine))
+    with h5py.File(part, "r+") as fh, deferred_interrupts() as stop:
+        try:
+            for _, (c, cells) in ex.imap_unordered(run_chunk, tasks):
+                start = c * C
+                for name in ("outcome", *CELL_DATASETS):
+                    _write_flat(fh[name], start, cells[name], nk)
+                fh["chunk_done"][c] = True
+                fh.flush()
+                finished += 1
+                if progress is not None:
+                    progress(n_done_before + finished, len(mine))
+                if stop_after is not None and finished >= stop_after and finished < len(todo):
+                    raise KeyboardInterrupt
+                if finished < len(todo):
+                    stop.check()  # Ctrl-C / SIGTERM: stop between chunks, every finished chunk kept
+        except KeyboardInterrupt:
+            kept = n_done_before + finished
+            err = InterruptedRunError(
+                f"interrupted: {kept} of {len(mine)} chunks kept in {part}; rerun with --resume to continue"
+            )
+            err.exit_code = stop.exit_code
+            raise err from None
+        fr = _write_fractions(fh)
+        fh.attrs["complete"] = True
+    if out.exists() and overwrite:
+        out.unlink()
+    os.replace(part, out)
+    return ViabilityRun(out=out, fractions=fr, chunks_run=finished, chunks_total=len(mine), shard=shard)
+
+
+def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: bool = False) -> ViabilityRun:
+    """Combine shard files of one map into one artefact, identical to an unsharded run."""
+    import h5py
+
+    from orthosis_cli import artefacts
+
+    if not shards:
+        raise ConfigError("merge: no shard files given")
+    paths = [Path(s) for s in shards]
+    ident: RunIdentity | None = None
+    meta: dict[str, Any] = {}
+    config_text = ""
+    owner: dict[int, Path] = {}
+    n_shards = None
+    for sp in paths:
+        with artefacts.open_h5(sp, VIABILITY_KIND) as fh:
+            if not bool(fh.attrs.get("complete", False)):
+                raise ArtefactError(f"{sp}: shard is not complete (finish it with --resume first)")
+            found = RunIdentity.from_attrs(fh.attrs, sp)
+            if ident is None:
+                ident = found
+                config_text = str(fh.attrs.get("config", ""))
+                meta = {"chunk_cells": int(fh.attrs["chunk_cells"])}
+            else:
+                what = ident.mismatch(found)
+                if what is not None:
+                    raise ConfigError(f"{sp}: shard of a different map (its {what} differs from {paths[0]})")
+            k, n = parse_shard(str(fh.attrs.get("shard")))
+            if n_shards is None:
+                n_shards = n
+            elif n != n_shards:
+                raise ConfigError(f"{sp}: shard {k}/{n} does not belong to a split into {n_shards} shards")
+            done = fh["chunk_done"][()]
+            for c in np.nonzero(done)[0]:
+                if int(c) in owner:
+                    raise ConfigError(f"{sp}: overlaps {owner[int(c)]} (chunk {int(c)} given twice)")
+                owner[int(c)] = sp
+    assert ident is not None
+    missing = sorted(set(range(ident.n_chunks)) - set(owner))
+    if missing:
+        miss_shards = sorted({c % (n_shards or 1) + 1 for c in missing})
+        raise ConfigError(f"merge: shards missing: {', '.join(f'{k}/{n_shards}' for k in miss_shards)}")
+    prov.config_yaml = config_text
+    outp = Path(out)
+    with artefacts.write_h5(outp, prov, overwrite) as dst:
+        for key, val in ident.attrs().items():
+            dst.attrs[key] = val
+        dst.attrs["chunk_cells"] = meta["chunk_cells"]
+        dst.attrs["shard"] = "1/1"
+        first = True
+        for sp in paths:
+            with h5py.File(sp, "r") as src:
+                if first:
+                    for name in ("knee_deg", "hip_deg"):
+                        dst[name] = src[name][()]
+                    for name in ("outcome", *CELL_DATASETS):
+                        s = src[name]
+                        d = dst.create_dataset(
+                            name, shape=s.shape, dtype=s.dtype, fillvalue=s.fillvalue, chunks=s.chunks
+                        )
+                        for ak, av in s.attrs.items():
+                            d.attrs[ak] = av
+                    dst.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
+                    first = False
+                nk = src["knee_deg"].shape[0]
+                n_cells = nk * src["hip_deg"].shape[0]
+                C = meta["chunk_cells"]
+                flat = {name: src[name] for name in ("outcome", *CELL_DATASETS)}
+                for c in np.nonzero(src["chunk_done"][()])[0]:
+                    start, stop = int(c) * C, min((int(c) + 1) * C, n_cells)
+                    for name, ds in flat.items():
+                        vals = _read_flat(ds, start, stop, nk)
+                        _write_flat(dst[name], start, vals, nk)
+                    dst["chunk_done"][int(c)] = True
+        fr = _write_fractions(dst)
+        dst.attrs["complete"] = True
+    return ViabilityRun(out=outp, fractions=fr, chunks_run=0, chunks_total=ident.n_chunks, shard=(1, 1))
+
+
+def _read_flat(ds: Any, start: int, stop: int, nk: int) -> Array:
+    parts = []
+    c = start
+    while c < stop:
+        i, j = divmod(c, nk)
+        m = min(nk - j, stop - c)
+        parts.append(ds[i, j : j + m])
+        c += m
+    return np.concatenate(parts)
+
+
+@dataclass
+class ViabilityMap:
+    """A viability artefact in memory."""
+
+    knee_deg: Array
+    hip_deg: Array
+    outcome: Array
+    maps: dict[str, Array]
+    fractions: dict[str, float]
+    attrs: dict[str, Any]
+
+
+def read_map(path: str | Path) -> ViabilityMap:
+    from orthosis_cli import artefacts
+
+    with artefacts.open_h5(path, VIABILITY_KIND) as fh:
+        try:
+            fr = {k: float(v) for k, v in fh["fractions"].attrs.items() if k in OUTCOME_NAMES}
+            return ViabilityMap(
+                knee_deg=fh["knee_deg"][()],
+                hip_deg=fh["hip_deg"][()],
+                outcome=fh["outcome"][()],
+                maps={k: fh[k][()] for k in CELL_DATASETS},
+                fractions=fr,
+                attrs={k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()},
+            )
+        except KeyError as exc:
+            raise ArtefactError(f"{path}: viability artefact lacks {exc}") from None
