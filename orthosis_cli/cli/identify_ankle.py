@@ -50,7 +50,7 @@ def main(
         prov = artefacts.Provenance.for_inputs(PARAM_KINDS[AnkleParams], [data, config], dump_yaml(cfg))
         ankle.write(out, res, prov, overwrite)
         if plot is not None:
-            from orthosis_cli.identify.plots import ankle_figure
+            from orthosis_cli.plots.identify import ankle_figure
 
             ankle_figure(res, plot, overwrite)
         s = ankle.summary(res)

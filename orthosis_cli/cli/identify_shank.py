@@ -57,7 +57,7 @@ def main(
         prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ShankParams], [data, ankle, config], dump_yaml(cfg))
         shank.write(out, res, prov, overwrite, cfg.smoothing_p)
         if plot is not None:
-            from orthosis_cli.identify.plots import shank_figure
+            from orthosis_cli.plots.identify import shank_figure
 
             shank_figure(res, plot, overwrite)
         s = shank.summary(res)

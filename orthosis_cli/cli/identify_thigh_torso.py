@@ -55,7 +55,7 @@ def main(
         prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ThighTorsoParams], [data, config], dump_yaml(cfg))
         thigh_torso.write(out, res, prov, overwrite, cfg.smoothing_p)
         if plot is not None:
-            from orthosis_cli.identify.plots import thigh_torso_figure
+            from orthosis_cli.plots.identify import thigh_torso_figure
 
             thigh_torso_figure(res, plot, overwrite)
         s = thigh_torso.summary(res)

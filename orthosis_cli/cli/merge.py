@@ -27,9 +27,9 @@ def main(
         prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
         res = vs.merge(shards, out, prov, overwrite)
         if plot is not None:
-            from orthosis_cli import plots
+            from orthosis_cli.plots import sim as plots_sim
 
-            plots.viability_figure(vs.read_map(out), plot)
+            plots_sim.viability_figure(vs.read_map(out), plot)
         if json_:
             emit_json({"out": str(out), "fractions": res.fractions})
             return

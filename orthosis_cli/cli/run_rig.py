@@ -86,7 +86,7 @@ def main(
             progress=progress,
         )
         if plot is not None:
-            from orthosis_cli.rig.plot import plot_dataset, plot_run
+            from orthosis_cli.plots.rig import plot_dataset, plot_run
 
             drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
             summary["plot"] = str(drawn)

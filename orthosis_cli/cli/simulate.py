@@ -69,7 +69,7 @@ def main(
         )
         write_trajectory(out, traj, prov, overwrite)
         if plot is not None:
-            from orthosis_cli import plots
+            from orthosis_cli.plots import sim as plots_sim
 
             ref = None
             if compare:
@@ -80,7 +80,7 @@ def main(
                 if spec.type != "mbc":
                     raise ConfigError(f"{controller}: --compare needs an mbc controller, got type {spec.type!r}")
                 ref = simulate(m, make_controller(replace(spec, type="linearized-mbc"), m), cfg)
-            plots.trajectory_figure(traj, plot, compare=ref)
+            plots_sim.trajectory_figure(traj, plot, compare=ref)
         d = traj.metrics.as_dict()
         if json_:
             emit_json(d)

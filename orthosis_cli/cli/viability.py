@@ -91,9 +91,9 @@ def main(
             )
         if plot is not None:
             if sh == (1, 1):
-                from orthosis_cli import plots
+                from orthosis_cli.plots import sim as plots_sim
 
-                plots.viability_figure(vs.read_map(out), plot, title=ctl.name)
+                plots_sim.viability_figure(vs.read_map(out), plot, title=ctl.name)
             else:
                 typer.echo("note: --plot skipped for a shard; use `orthosis merge ... --plot`", err=True)
         if json_:

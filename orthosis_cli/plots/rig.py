@@ -1,4 +1,4 @@
-"""Fig. 13/14-style figure of a rig run: joint angles, torque inputs and ZMP against time."""
+"""Figs. 13-14 of a rig run (joint angles, torques and ZMP against time) and the rig's datasets (Figs. 4, 5, 7)."""
 
 from __future__ import annotations
 
@@ -8,20 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from orthosis_cli.artefacts import DATASET_KIND, RIG_RUN_KIND, open_h5
-from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.plots import pyplot, save
 
 
 def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
     """Draw the left leg as the host saw it (solid) and the device's truth (dashed) to ``out``."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ModuleNotFoundError:
-        raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
+    plt = pyplot()
     with open_h5(run, RIG_RUN_KIND) as fh:
         t = np.asarray(fh["host/t_s"])
         q = np.asarray(fh["host/q"])[:, 0]
@@ -65,21 +59,12 @@ def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
     ax[2].legend(loc="upper right", fontsize=8)
     fig.suptitle("rig run: host view (solid), device truth (dashed)", fontsize=10)
     fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save(fig, out)
 
 
 def plot_dataset(path: str | Path, out: str | Path) -> Path:
     """Fig. 4 / 5 / 7-style view of an identification dataset written by the rig."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ModuleNotFoundError:
-        raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
+    plt = pyplot()
     with open_h5(path, DATASET_KIND) as fh:
         exp = str(fh.attrs["experiment"])
         if exp == "ankle-load":
@@ -120,7 +105,4 @@ def plot_dataset(path: str | Path, out: str | Path) -> Path:
             axs[1].legend(fontsize=8)
     fig.suptitle(f"rig dataset: {exp}", fontsize=10)
     fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save(fig, out)

@@ -11,33 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from orthosis_cli.errors import ConfigError
-
-
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
-    return plt
-
-
-def _save(fig: Any, path: Path, overwrite: bool) -> None:
-    from orthosis_cli import artefacts
-
-    suffix = path.suffix.lower() or ".png"
-    with artefacts.atomic_path(path, overwrite) as tmp:
-        fig.savefig(tmp, format=suffix.lstrip("."), dpi=130, bbox_inches="tight")
+from orthosis_cli.plots import pyplot, save
 
 
 def ankle_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     """Fig. 4: applied moment against angular displacement, with the fitted Eq. 8."""
     from orthosis_cli.identify.ankle import NAMES, model_moment
 
-    plt = _pyplot()
+    plt = pyplot()
     d = res.data
     x = np.array([getattr(res.params, n) for n in NAMES])
     th = np.linspace(d.angle.min(), d.angle.max(), 400)
@@ -50,13 +31,12 @@ def ankle_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     ax.set_ylabel("applied moment (Nm)")
     ax.grid(alpha=0.3)
     ax.legend()
-    _save(fig, path, overwrite)
-    plt.close(fig)
+    save(fig, path, overwrite=overwrite, dpi=130, bbox_inches="tight")
 
 
 def shank_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     """Fig. 5: the release responses and the moment predicted by Eq. 9 against the ankle-model input."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for k in np.unique(res.trial):
         sel = res.trial == k
@@ -71,13 +51,12 @@ def shank_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    _save(fig, path, overwrite)
-    plt.close(fig)
+    save(fig, path, overwrite=overwrite, dpi=130, bbox_inches="tight")
 
 
 def thigh_torso_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     """Fig. 7: applied torques, joint angles, and the torques predicted by Eq. 10."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     rms = res.params.rms_nm or [0.0, 0.0]
     for j, name in enumerate(("knee", "hip")):
@@ -92,5 +71,4 @@ def thigh_torso_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     axes[2].set_xlabel("time (s)")
     axes[2].legend(fontsize=7)
     axes[2].grid(alpha=0.3)
-    _save(fig, path, overwrite)
-    plt.close(fig)
+    save(fig, path, overwrite=overwrite, dpi=130, bbox_inches="tight")

@@ -1,4 +1,4 @@
-"""Figures in the style of the paper (matplotlib, imported lazily: ``pip install 'orthosis-cli[plot]'``).
+"""Figs. 9-12: crouch-to-stand trajectories and regions of viability.
 
 * :func:`trajectory_figure` — Fig. 9/10: joint angles, actuator torques and the ZMP
   with the support band; optionally a second trajectory dashed (the MBC's
@@ -14,28 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from orthosis_cli.errors import ConfigError
-
-
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise ConfigError("--plot needs matplotlib: pip install 'orthosis-cli[plot]'") from None
-    return plt
-
-
-def require() -> None:
-    """Fail early (before a long computation) when matplotlib is missing."""
-    _pyplot()
+from orthosis_cli.plots import pyplot, save
 
 
 def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
     """Angles (deg from upright), torques (Nm) and ZMP (mm) against time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(6.5, 7.5), sharex=True)
     q0 = np.array([np.pi / 2, 0.0, 0.0])
     colours = ("tab:blue", "tab:orange", "tab:green")
@@ -60,9 +44,7 @@ def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
         ax.legend(fontsize=7, ncol=2, loc="best")
     axes[0].set_title(f"crouch-to-stand, {traj.controller}")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, path)
 
 
 #: marker, colour for each failure outcome code (viable and no-IC cells are not marked)
@@ -76,7 +58,7 @@ _MARKERS = {
 
 def viability_figure(vmap: Any, path: str | Path, title: str = "") -> Path:
     """Peak torque over the grid (x knee, y hip, deg), outcome markers on top."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5.5))
     K, H = np.meshgrid(vmap.knee_deg, vmap.hip_deg)
     peak = np.ma.masked_invalid(vmap.maps["peak_torque_nm"])
@@ -99,6 +81,4 @@ def viability_figure(vmap: Any, path: str | Path, title: str = "") -> Path:
     )
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return save(fig, path)
