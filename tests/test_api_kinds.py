@@ -30,10 +30,8 @@ def one_of_each(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     _invoke(["simulate", "--model", model, "--controller", mbc, "--out", str(d / "traj.h5"), "--set", "duration_s=0.2"])
     small = ["--set", "grid.knee_points=2", "--set", "grid.hip_points=2", "--set", "duration_s=0.2"]
     _invoke(["viability", "--model", model, "--controller", mbc, "--out", str(d / "map.h5"), "--workers", "1", *small])
-    _invoke(
-        ["synthesize", "--model", model, "--type", "mbc", "--out", str(d / "synth.h5"), "--workers", "1"]
-        + ["--set", "starts=2", "--set", "annealing.maxiter=5", "--set", "screen.duration_s=0.2"]
-    )
+    synth = ["synthesize", "--model", model, "--type", "mbc", "--out", str(d / "synth.h5"), "--workers", "1"]
+    _invoke([*synth, "--set", "starts=2", "--set", "annealing.maxiter=5", "--set", "screen.duration_s=0.2"])
     rig = ["run-rig", "--model", model, "--controller", mbc, "-e", "crouch-to-stand", "--out", str(d / "run.h5")]
     _invoke([*rig, "--set", "experiments.crouch_to_stand.duration_s=0.2", "--set", "truth.ideal=true"])
     ident = ["identify-ankle", "--data", str(ROOT / "datasets" / "ankle_load.h5")]
