@@ -83,7 +83,7 @@ reproduce: $(STAMP)
 	  --out $(OUT)/thigh_torso.h5 --plot $(OUT)/fig7_thigh_torso.png --overwrite
 	$(ORTHOSIS) assemble --shank $(OUT)/shank.h5 --thigh-torso $(OUT)/thigh_torso.h5 --ankle $(OUT)/ankle.h5 \
 	  --config configs/paper/assemble.yaml --out $(OUT)/model_identified.h5 --overwrite
-	$(BIN)/python -m orthosis_cli.report $(OUT) > $(OUT)/REPORT.md
+	$(ORTHOSIS) report $(OUT) --out $(OUT)/REPORT.md --overwrite
 	@echo "wrote $(OUT)/REPORT.md"
 
 # Regenerate the shipped identification datasets (synthetic: recorded on the virtual rig, seed 6;

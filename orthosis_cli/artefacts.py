@@ -113,6 +113,7 @@ _FORMATS = {
     "hdf5": ("an HDF5 file", HDF5_SUFFIXES),
     "yaml": ("a YAML file", YAML_SUFFIXES),
     "figure": ("a figure", FIGURE_SUFFIXES),
+    "markdown": ("a Markdown file", (".md",)),
 }
 
 

@@ -54,6 +54,12 @@ def finite(value: float, key: str) -> None:
     require(bool(math.isfinite(value)), key, f"must be a finite number, got {value!r}")
 
 
+def check_choice(option: str, value: str, choices: Sequence[str]) -> None:
+    """Refuse ``value`` of ``option`` unless it is one of ``choices``, naming them."""
+    if value not in choices:
+        raise ConfigError(f"{option} {value!r}: expected one of: {', '.join(choices)}")
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Parse a YAML file that must hold a mapping at its top level."""
     p = Path(path)

@@ -14,8 +14,7 @@ from orthosis_cli.config import load
 from orthosis_cli.identify.data import read_shank
 from orthosis_cli.model import Model
 from orthosis_cli.rig import identification as rid
-from orthosis_cli.rig.cliutil import load_rig_configs
-from orthosis_cli.rig.config import Truth
+from orthosis_cli.rig.config import Truth, load_rig_configs
 from orthosis_cli.rig.run import RigRunSpec, run_rig
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orthosis_cli.identify import sweep
+from orthosis_cli.jobs import noise_sweep as sweep
 from orthosis_cli.model import Model
 from orthosis_cli.rig.config import RigConfig, Truth
 
@@ -17,7 +17,7 @@ SCALES = (0.5, 2.0)
 @pytest.fixture(scope="module")
 def rows(model: Model) -> list[sweep.SweepRow]:
     # shortened experiments and one seed keep the test short (the same seed scales the same draws);
-    # the full sweep is python -m orthosis_cli.identify.sweep
+    # the full sweep is orthosis noise-sweep
     return sweep.run(model, SCALES, seeds=(1,), cfg=sweep.short_experiments(RigConfig()), truth=Truth())
 
 

@@ -15,6 +15,8 @@ from orthosis_cli.cli import (
     identify_thigh_torso,
     info,
     merge,
+    noise_sweep,
+    report,
     rig_serve,
     run_rig,
     simulate,
@@ -60,6 +62,8 @@ app.command("simulate")(simulate.main)
 app.command("viability")(viability.main)
 app.command("merge")(merge.main)
 app.command("synthesize")(synthesize.main)
+app.command("report")(report.main)
+app.command("noise-sweep")(noise_sweep.main)
 
 
 def main() -> None:

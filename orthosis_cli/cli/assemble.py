@@ -15,7 +15,7 @@ from orthosis_cli.cli.options import (
     OverwriteOpt,
     SetOpt,
     cli_errors,
-    emit_json,
+    finish,
     overrides,
 )
 
@@ -36,35 +36,6 @@ def main(
 ) -> None:
     """Combine shank, thigh-torso and ankle parameters into the triple-pendulum model (Eq. 11, Table 6)."""
     with cli_errors(debug):
-        from orthosis_cli import api, artefacts
-        from orthosis_cli.config import dump_yaml, load
-        from orthosis_cli.identify.assemble import assemble
-        from orthosis_cli.identify.params import (
-            AnkleParams,
-            AssembleConfig,
-            ShankParams,
-            ThighTorsoParams,
-            read_params,
-        )
+        from orthosis_cli.jobs import assemble
 
-        cfg = load(AssembleConfig, config, overrides(set_))
-        artefacts.check_outputs(overwrite, out, out_formats=("hdf5", "yaml"))
-        model = assemble(
-            read_params(ShankParams, shank),
-            read_params(ThighTorsoParams, thigh_torso),
-            read_params(AnkleParams, ankle),
-            cfg,
-        )
-        prov = artefacts.Provenance.for_inputs(
-            artefacts.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg)
-        )
-        api.save_model(model, out, prov, overwrite)
-        phi = model.phi_full.tolist()
-        if json_:
-            emit_json(
-                {"out": str(out), "phi": dict(zip(api.PHI_NAMES, phi, strict=True)), "model_sha256": model.digest()}
-            )
-        else:
-            for name, v in zip(api.PHI_NAMES, phi, strict=True):
-                typer.echo(f"{name:>6} = {v: .5g}")
-            typer.echo(f"wrote {out}")
+        finish(assemble.run(shank, thigh_torso, ankle, out, config, overrides(set_), overwrite), json_)

@@ -16,9 +16,9 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
+    finish,
     overrides,
     progress,
-    report_estimates,
 )
 
 DataOpt = Annotated[
@@ -41,27 +41,7 @@ def main(
 ) -> None:
     """Identify the thigh-torso double pendulum (Eq. 10: inertia, friction, bias) by linear regression."""
     with cli_errors(debug):
-        from orthosis_cli import artefacts
-        from orthosis_cli.config import dump_yaml, load
-        from orthosis_cli.identify import thigh_torso
-        from orthosis_cli.identify.data import read_thigh_torso
-        from orthosis_cli.identify.params import PARAM_KINDS, ThighTorsoParams
+        from orthosis_cli.jobs.identify import identify_thigh_torso
 
-        cfg = load(thigh_torso.ThighTorsoIdentConfig, config, overrides(set_))
-        artefacts.check_outputs(overwrite, out, plot)
-        d = read_thigh_torso(data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples)
-        progress(f"regressing Eq. 10 on {d.t.size} samples of {data}")
-        res = thigh_torso.identify(d, cfg)
-        prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ThighTorsoParams], [data, config], dump_yaml(cfg))
-        thigh_torso.write(out, res, prov, overwrite, cfg.smoothing_p)
-        if plot is not None:
-            from orthosis_cli.plots.identify import thigh_torso_figure
-
-            thigh_torso_figure(res, plot, overwrite)
-        s = thigh_torso.summary(res)
-        if not report_estimates(out, s, json_):
-            typer.echo(
-                f"RMS torque error knee {s['rms_nm']['knee']:.3f} Nm, hip {s['rms_nm']['hip']:.3f} Nm; "
-                f"condition number {s['condition_number']:.3g} (unit-norm columns {s['condition_number_scaled']:.3g})"
-            )
-            typer.echo(f"wrote {out}")
+        res = identify_thigh_torso(data, out, config, overrides(set_), plot, overwrite, notify=progress)
+        finish(res, json_)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from orthosis_cli.cli.options import DebugOpt, JsonOpt, OutOpt, OverwriteOpt, PlotOpt, cli_errors, emit_json
+from orthosis_cli.cli.options import DebugOpt, JsonOpt, OutOpt, OverwriteOpt, PlotOpt, cli_errors, finish
 
 
 def main(
@@ -20,19 +20,6 @@ def main(
 ) -> None:
     """Merge shards of one viability map; refuses shards of different grids, configs, models or controllers."""
     with cli_errors(debug):
-        from orthosis_cli import artefacts
-        from orthosis_cli.sim import viability_store as vs
+        from orthosis_cli.jobs import merge
 
-        artefacts.check_outputs(overwrite, out, plot)
-        prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
-        res = vs.merge(shards, out, prov, overwrite)
-        if plot is not None:
-            from orthosis_cli.plots import sim as plots_sim
-
-            plots_sim.viability_figure(vs.read_map(out), plot)
-        if json_:
-            emit_json({"out": str(out), "fractions": res.fractions})
-            return
-        for k, v in res.fractions.items():
-            typer.echo(f"{k:>20} {100 * v:6.1f} %")
-        typer.echo(f"wrote {out}")
+        finish(merge.run(shards, out, plot, overwrite), json_)

@@ -8,12 +8,15 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
 from orthosis_cli.errors import OrthosisError
 from orthosis_cli.interrupts import Terminated
+
+if TYPE_CHECKING:
+    from orthosis_cli.jobs import JobResult
 
 ConfigOpt = Annotated[
     Optional[Path], typer.Option("--config", "-c", help="YAML config for this command (defaults if omitted).")
@@ -90,47 +93,24 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def echo_estimates(params: dict[str, float], errors: dict[str, float]) -> None:
-    """One line per identified parameter: value and standard error, names right-aligned."""
-    width = max(len(n) for n in params)
-    for n, v in params.items():
-        typer.echo(f"{n:>{width}} = {v: .5g} ± {errors[n]:.2g}")
-
-
-#: a standard error above this share of the estimate means the data hardly determine it
-UNDETERMINED_RELATIVE_ERROR = 0.25
-
-
-def warn_undetermined(params: dict[str, float], errors: dict[str, float]) -> None:
-    """A warning on stderr for each estimate the data leave undetermined (relative standard error > 25%).
-
-    Held parameters have a standard error of 0 and are never flagged.
-    """
-    for n, v in params.items():
-        se = errors.get(n, 0.0)
-        if se > UNDETERMINED_RELATIVE_ERROR * abs(v):
-            typer.echo(
-                f"warning: {n} = {v:.5g} ± {se:.2g} is hardly determined by these data "
-                f"({100 * se / max(abs(v), 1e-300):.0f}% standard error); hold it at a measured value "
-                "if the command's config allows (see docs/identification.md)",
-                err=True,
-            )
-
-
-def report_estimates(out: Path, summary: dict[str, Any], json_: bool) -> bool:
-    """The shared ending of the identify commands: warnings, then the summary as JSON or one line per
-    estimate.  Returns whether it printed JSON (otherwise the caller adds its own closing lines)."""
-    warn_undetermined(summary["params"], summary["standard_errors"])
-    if json_:
-        emit_json({"out": str(out), **summary})
-        return True
-    echo_estimates(summary["params"], summary["standard_errors"])
-    return False
-
-
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)
+
+
+def finish(result: JobResult, json_: bool) -> None:
+    """Print a job's notes (stderr), then its summary as JSON or its plain-text lines, and exit as it says."""
+    for note in result.notes:
+        typer.echo(note, err=True)
+    if json_:
+        emit_json(result.summary)
+    else:
+        for line in result.lines:
+            typer.echo(line)
+    if result.exit_code:
+        if result.error:
+            typer.echo(result.error, err=True)
+        raise typer.Exit(result.exit_code)
 
 
 Command = Callable[..., None]

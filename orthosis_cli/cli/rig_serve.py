@@ -31,6 +31,17 @@ def main(
 ) -> None:
     """Serve the device until SIGTERM/SIGINT.  Line 1 of stdout is JSON with the pty path; then JSON events."""
     with cli_errors(debug):
-        from orthosis_cli.rig.serve import serve
+        from orthosis_cli.jobs.serve import serve
 
-        serve(experiment, model, config, truth, overrides(set_), seed, transport, channel, truth_out, overwrite)
+        serve(
+            experiment,
+            model,
+            config=config,
+            truth_path=truth,
+            sets=overrides(set_),
+            seed=seed,
+            transport=transport,
+            channel=channel,
+            truth_out=truth_out,
+            overwrite=overwrite,
+        )

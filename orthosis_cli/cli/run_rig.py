@@ -17,7 +17,7 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     cli_errors,
-    emit_json,
+    finish,
     overrides,
     progress,
 )
@@ -58,58 +58,22 @@ def main(
     --plot draws Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (the identification datasets).
     """
     with cli_errors(debug):
-        from orthosis_cli import artefacts
-        from orthosis_cli.api import load_model
-        from orthosis_cli.control.controllers import load_controller
-        from orthosis_cli.errors import RigError
-        from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
-        from orthosis_cli.rig.experiments import EXPERIMENTS
-        from orthosis_cli.rig.run import RigRunSpec, run_rig
-        from orthosis_cli.rig.transports import TRANSPORTS
+        from orthosis_cli.jobs import run_rig
 
-        check_choice("--experiment", experiment, EXPERIMENTS)
-        check_choice("--transport", transport, TRANSPORTS)
-        cfg, tr = load_rig_configs(config, truth, overrides(set_), seed)
-        artefacts.check_outputs(overwrite, out, plot)
-        m = load_model(model)
-        ctrl = load_controller(controller, m) if controller is not None else None
-        spec = RigRunSpec(experiment=experiment, transport=transport, channel=channel, bitrate=bitrate)  # type: ignore[arg-type]
-        summary = run_rig(
-            m,
-            ctrl,
-            spec,
-            cfg,
-            tr,
+        res = run_rig.run(
+            model,
+            experiment,
             out,
+            controller,
+            transport=transport,
+            channel=channel,
+            bitrate=bitrate,
+            config=config,
+            truth=truth,
+            sets=overrides(set_),
+            seed=seed,
+            plot=plot,
             overwrite=overwrite,
-            inputs=(model, controller, config, truth),
-            progress=progress,
+            notify=progress,
         )
-        if plot is not None:
-            from orthosis_cli.plots.rig import plot_dataset, plot_run
-
-            drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
-            summary["plot"] = str(drawn)
-        faulted = summary.get("faults") or []
-        if json_:
-            emit_json(summary)
-        else:
-            typer.echo(f"wrote {out}" + (f" and {summary['trace']}" if "trace" in summary else ""))
-            dev = summary.get("device")
-            if dev:
-                typer.echo(
-                    f"device: {dev['ticks']} periods, state {summary['device_state']}, "
-                    f"missed command periods {dev['missed_command_periods']}, "
-                    f"deadline misses {dev['deadline_misses']} ({100 * dev['deadline_miss_rate']:.2f}%)"
-                )
-            met = summary.get("metrics", {}).get("truth_left") or summary.get("metrics", {}).get("host_left")
-            if met:
-                typer.echo(
-                    f"peak torque {met['peak_torque_nm']:.2f} Nm, ZMP [{1000 * met['zmp_min_m']:.0f}, "
-                    f"{1000 * met['zmp_max_m']:.0f}] mm, hyperextension {met['peak_knee_hyperextension_deg']:.2f} deg"
-                )
-        if faulted:
-            # the run and its data are complete, but a script must be able to tell that the device faulted
-            what = "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faulted)
-            typer.echo(f"run-rig: the device faulted ({what}); {out} holds the run", err=True)
-            raise typer.Exit(RigError.exit_code)
+        finish(res, json_)

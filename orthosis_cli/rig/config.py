@@ -15,10 +15,12 @@ every value.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Literal, Optional
 
-from orthosis_cli.config import FieldError, non_negative, positive, require
+from orthosis_cli.config import FieldError, load, non_negative, positive, require
 from orthosis_cli.model.params import ModelParams
 
 
@@ -377,3 +379,32 @@ class RigConfig:
     @property
     def period_s(self) -> float:
         return 1.0 / self.control_rate_hz
+
+
+#: ``--set truth.KEY=V`` goes to the truth file, every other ``--set`` to the rig config
+TRUTH_PREFIX = "truth."
+
+
+def load_rig_configs(
+    config: Path | None, truth: Path | None, sets: Sequence[str], seed: int | None
+) -> tuple[RigConfig, Truth]:
+    """The rig config and the device's truth, each with its share of ``sets``; ``seed`` overrides the config's.
+
+    Parameters
+    ----------
+    config : Path, optional
+        The rig config (defaults when None).
+    truth : Path, optional
+        The device's ground truth (defaults when None).
+    sets : sequence of str
+        ``--set`` overrides; those starting ``truth.`` go to the truth.
+    seed : int, optional
+        Overrides ``seed`` of the rig config.
+    """
+    rig_sets = [s for s in sets if not s.startswith(TRUTH_PREFIX)]
+    truth_sets = [s[len(TRUTH_PREFIX) :] for s in sets if s.startswith(TRUTH_PREFIX)]
+    cfg = load(RigConfig, config, rig_sets)
+    tr = load(Truth, truth, truth_sets, ignore=("kind", "schema_version"), shown_prefix=TRUTH_PREFIX)
+    if seed is not None:
+        cfg = replace(cfg, seed=seed)
+    return cfg, tr

@@ -1,4 +1,4 @@
-"""``python -m orthosis_cli.report RESULTS_DIR``: the reproduction report as Markdown.
+"""``orthosis report RESULTS_DIR``: the reproduction report as Markdown.
 
 Every number printed here is read from the artefacts that ``make reproduce``
 wrote, or computed by the model code; none is typed in.  The paper's values
@@ -8,15 +8,15 @@ appear beside them for comparison only.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from orthosis_cli.api import load_model
+from orthosis_cli import artefacts
 from orthosis_cli.control.controllers import mbc_basis
 from orthosis_cli.control.linearize import nullspace_ratios
+from orthosis_cli.errors import InputNotFoundError
+from orthosis_cli.jobs import JobResult
+from orthosis_cli.model.io import load_model
 
 
 def _fmt_eigs(eigs: list[list[float]]) -> str:
@@ -232,21 +232,44 @@ def section_rig(out: Path) -> list[str]:
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    out = Path(args[0] if args else "results")
-    lines = ["# orthosis-cli reproduction report", "", f"Artefacts in `{out}/`.", ""]
-    lines += section_model(out)
-    lines += section_identified(out)
-    lines += section_analyze(out)
-    lines += section_synthesis(out)
-    lines += section_simulation(out)
-    lines += section_viability(out)
-    lines += section_rig(out)
-    np.set_printoptions(precision=4)
-    sys.stdout.write("\n".join(lines) + "\n")
-    return 0
+def markdown(results: Path) -> str:
+    """The whole report for the artefacts in ``results`` (what ``make reproduce`` wrote).
+
+    Parameters
+    ----------
+    results : Path
+        The results folder.
+    """
+    lines = ["# orthosis-cli reproduction report", "", f"Artefacts in `{results}/`.", ""]
+    lines += section_model(results)
+    lines += section_identified(results)
+    lines += section_analyze(results)
+    lines += section_synthesis(results)
+    lines += section_simulation(results)
+    lines += section_viability(results)
+    lines += section_rig(results)
+    return "\n".join(lines) + "\n"
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+def run(results: Path, out: Path | None = None, overwrite: bool = False) -> JobResult:
+    """Write the report to ``out`` (atomically), or return it as the plain-text output.
+
+    Parameters
+    ----------
+    results : Path
+        The results folder.
+    out : Path, optional
+        The Markdown file to write; without it the report is the command's output.
+    overwrite : bool
+        Replace an existing ``out``.
+    """
+    if not (results / "model.h5").exists():
+        raise InputNotFoundError(f"{results}: no model.h5 here; run make reproduce (or the chain) first")
+    if out is not None:
+        artefacts.check_outputs(overwrite, out, out_formats=("markdown",))
+    text = markdown(results)
+    if out is None:
+        return JobResult(summary={"report": text}, lines=[text.rstrip("\n")])
+    with artefacts.atomic_path(out, overwrite) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return JobResult(summary={"out": str(out)}, lines=[f"wrote {out}"])

@@ -1,4 +1,8 @@
-"""The ``rig-serve`` process: a :class:`Device` on an emulated SLCAN adapter (or socketcan)."""
+"""``orthosis rig-serve``: the virtual orthosis as its own process, on an emulated SLCAN adapter (or socketcan).
+
+Line 1 of stdout is JSON with the pty path (or the socketcan channel); then one
+JSON line per device event, and the device's statistics when it stops.
+"""
 
 from __future__ import annotations
 
@@ -19,22 +23,46 @@ def _emit(obj: dict[str, Any]) -> None:
 
 def serve(
     experiment: str,
-    model_path: Path | None,
-    config: Path | None,
-    truth_path: Path | None,
-    sets: Sequence[str],
-    seed: int | None,
-    transport: str,
-    channel: str | None,
+    model_path: Path | None = None,
+    *,
+    config: Path | None = None,
+    truth_path: Path | None = None,
+    sets: Sequence[str] = (),
+    seed: int | None = None,
+    transport: str = "slcan",
+    channel: str | None = None,
     truth_out: Path | None = None,
     overwrite: bool = False,
 ) -> None:
-    """Serve the device until SIGTERM or Ctrl-C, which end the loop between ticks (stats always emitted)."""
+    """Serve the device until SIGTERM or Ctrl-C, which end the loop between ticks (stats always emitted).
+
+    Parameters
+    ----------
+    experiment : str
+        Which fixture and pose to serve (as ``run-rig``).
+    model_path : Path, optional
+        The device's model, unless the truth file has one.
+    config, truth_path : Path, optional
+        The rig config and the device's ground truth.
+    sets : sequence of str
+        ``--set`` overrides (``truth.KEY=V`` for the truth).
+    seed : int, optional
+        Overrides the config's seed.
+    transport : str
+        ``slcan`` (an emulated adapter on a pty) or ``socketcan``.
+    channel : str, optional
+        The socketcan interface.
+    truth_out : Path, optional
+        Stream the device's ground truth to this HDF5 file.
+    overwrite : bool
+        Replace an existing ``truth_out``.
+    """
     # installed first, so that a signal during set-up stops the device as soon as it starts
     with deferred_interrupts() as stop:
-        from orthosis_cli.api import load_model
+        from orthosis_cli.config import check_choice
         from orthosis_cli.model import Model
-        from orthosis_cli.rig.cliutil import check_choice, load_rig_configs
+        from orthosis_cli.model.io import load_model
+        from orthosis_cli.rig.config import load_rig_configs
         from orthosis_cli.rig.experiments import EXPERIMENTS
         from orthosis_cli.rig.run import make_device
         from orthosis_cli.rig.transports import open_bus
@@ -65,10 +93,9 @@ def serve(
             from orthosis_cli import artefacts
             from orthosis_cli.config import dump_yaml
             from orthosis_cli.rig.recorder import RunRecorder
-            from orthosis_cli.rig.run import RUN_KIND
 
             prov = artefacts.Provenance.for_inputs(
-                RUN_KIND,
+                artefacts.RIG_RUN_KIND,
                 [model_path, config, truth_path],
                 "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth),
                 experiment=experiment,

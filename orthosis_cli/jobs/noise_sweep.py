@@ -13,13 +13,12 @@ ill-conditioned: the point where the noise breaks the fit).
 The same seed draws the same standard normal numbers at every scale, so along
 one seed the noise is scaled, not re-drawn.
 
-``python -m orthosis_cli.identify.sweep --model configs/paper/model.yaml`` prints the table
+``orthosis noise-sweep --model configs/paper/model.yaml`` prints the table
 (the experiments of ``configs/rig/rig.yaml``, shortened by ``--short``).
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 from collections.abc import Sequence
@@ -27,15 +26,19 @@ from pathlib import Path
 
 import numpy as np
 
-from orthosis_cli.errors import DataError
+from orthosis_cli.errors import ConfigError, DataError
 from orthosis_cli.identify import ankle, shank, thigh_torso
 from orthosis_cli.identify.data import AnkleData, ShankData, ThighTorsoData
 from orthosis_cli.identify.params import AnkleParams
+from orthosis_cli.jobs import JobResult
 from orthosis_cli.model import Model
+from orthosis_cli.model.io import load_model
 from orthosis_cli.rig import identification as rid
 from orthosis_cli.rig.config import AnkleLoadConfig, RigConfig, ShankReleaseConfig, ThighTorsoConfig, Truth
 
 ANGLE_NAMES = ("theta_p_rad", "theta_d_rad", "theta_0_rad", "beta_rad")
+DEFAULT_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)
+DEFAULT_SEEDS = (1, 2, 3)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,6 +147,7 @@ def worst_by_scale(rows: Sequence[SweepRow]) -> dict[float, dict[str, float]]:
 
 
 def format_table(rows: Sequence[SweepRow]) -> str:
+    """The worst error over seeds of every parameter at every scale, and the median RMS errors."""
     worst = worst_by_scale(rows)
     scales = sorted(worst)
     names = list(worst[scales[0]])
@@ -158,26 +162,43 @@ def format_table(rows: Sequence[SweepRow]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    from orthosis_cli.api import load_model
+def run_job(
+    model: Path,
+    config: Path | None = None,
+    truth: Path | None = None,
+    *,
+    scales: Sequence[float] = DEFAULT_SCALES,
+    seeds: Sequence[int] = DEFAULT_SEEDS,
+    short: bool = False,
+) -> JobResult:
+    """The sweep as ``orthosis noise-sweep`` runs it: the worst error by scale, as a table and as JSON.
+
+    Parameters
+    ----------
+    model : Path
+        The model the rig's device stands for.
+    config, truth : Path, optional
+        The rig config and truth (defaults: the built-in ones, as shipped in configs/rig/).
+    scales : sequence of float
+        Noise multipliers.
+    seeds : sequence of int
+        Seeds per scale.
+    short : bool
+        Shortened experiments (:func:`short_experiments`).
+    """
     from orthosis_cli.config import load
 
-    ap = argparse.ArgumentParser(prog="python -m orthosis_cli.identify.sweep", description=__doc__.split("\n")[0])
-    ap.add_argument("--model", required=True, type=Path)
-    ap.add_argument("--config", type=Path, default=None, help="rig config (default: built-in = configs/rig/rig.yaml)")
-    ap.add_argument("--truth", type=Path, default=None, help="rig truth (default: built-in = configs/rig/truth.yaml)")
-    ap.add_argument("--scales", type=float, nargs="+", default=[0.25, 0.5, 1.0, 2.0, 4.0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    ap.add_argument("--short", action="store_true", help="shortened experiments (short_experiments)")
-    args = ap.parse_args(argv)
-    model = load_model(args.model)
-    cfg = load(RigConfig, args.config, [])
-    truth = load(Truth, args.truth, [], ignore=("kind", "schema_version"))
-    if args.short:
+    if not scales or any(not (math.isfinite(s) and s >= 0) for s in scales):
+        raise ConfigError(f"--scales: expected non-negative numbers, got {list(scales)}")
+    m = load_model(model)
+    cfg = load(RigConfig, config, [])
+    tr = load(Truth, truth, [], ignore=("kind", "schema_version"))
+    if short:
         cfg = short_experiments(cfg)
-    print(format_table(run(model, args.scales, args.seeds, cfg=cfg, truth=truth)))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    rows = run(m, scales, seeds, cfg=cfg, truth=tr)
+    worst = worst_by_scale(rows)
+    summary = {
+        "worst_error_by_scale": {format(k, "g"): v for k, v in worst.items()},
+        "rows": [dataclasses.asdict(r) for r in rows],
+    }
+    return JobResult(summary=summary, lines=format_table(rows).split("\n"))

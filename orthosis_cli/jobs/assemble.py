@@ -1,0 +1,53 @@
+"""``orthosis assemble``: Eq. 11, the model from the three parameter sets."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.identify.assemble import assemble
+from orthosis_cli.identify.params import AnkleParams, AssembleConfig, ShankParams, ThighTorsoParams, read_params
+from orthosis_cli.jobs import JobResult
+from orthosis_cli.model.io import PHI_NAMES, save_model
+
+
+def run(
+    shank: Path,
+    thigh_torso: Path,
+    ankle: Path,
+    out: Path,
+    config: Path | None = None,
+    sets: Sequence[str] = (),
+    overwrite: bool = False,
+) -> JobResult:
+    """Combine shank, thigh-torso and ankle parameters into the triple-pendulum model (Eq. 11, Table 6).
+
+    Parameters
+    ----------
+    shank, thigh_torso, ankle : Path
+        The three parameter sets (identify outputs, or Tables 3-5 as YAML).
+    out : Path
+        The model artefact to write (``.h5`` or ``.yaml``).
+    config : Path, optional
+        The assemble config (link lengths, assumptions).
+    sets : sequence of str
+        ``--set`` overrides of the config.
+    overwrite : bool
+        Replace an existing output.
+    """
+    cfg = load(AssembleConfig, config, sets)
+    artefacts.check_outputs(overwrite, out, out_formats=("hdf5", "yaml"))
+    sh, tt, an = (
+        read_params(ShankParams, shank),
+        read_params(ThighTorsoParams, thigh_torso),
+        read_params(AnkleParams, ankle),
+    )
+    model = assemble(sh, tt, an, cfg)
+    prov = artefacts.Provenance.for_inputs(artefacts.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg))
+    save_model(model, out, prov, overwrite)
+    phi = model.phi_full.tolist()
+    lines = [f"{name:>6} = {v: .5g}" for name, v in zip(PHI_NAMES, phi, strict=True)] + [f"wrote {out}"]
+    summary = {"out": str(out), "phi": dict(zip(PHI_NAMES, phi, strict=True)), "model_sha256": model.digest()}
+    return JobResult(summary=summary, lines=lines)

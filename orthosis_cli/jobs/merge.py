@@ -1,0 +1,36 @@
+"""``orthosis merge``: combine viability shards (``--shard K/N``) into one map."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from orthosis_cli import artefacts
+from orthosis_cli.jobs import JobResult
+from orthosis_cli.jobs.viability import fraction_lines
+from orthosis_cli.sim import viability_store as vs
+
+
+def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: bool = False) -> JobResult:
+    """Merge the shards of one viability map; refuses shards of different grids, configs, models or controllers.
+
+    Parameters
+    ----------
+    shards : sequence of Path
+        Shard files written by ``viability --shard K/N``.
+    out : Path
+        The merged map.
+    plot : Path, optional
+        Also draw Fig. 11/12 of the merged map.
+    overwrite : bool
+        Replace existing outputs.
+    """
+    artefacts.check_outputs(overwrite, out, plot)
+    prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
+    res = vs.merge(shards, out, prov, overwrite)
+    if plot is not None:
+        from orthosis_cli.plots.sim import viability_figure
+
+        viability_figure(vs.read_map(out), plot)
+    summary = {"out": str(out), "fractions": res.fractions}
+    return JobResult(summary=summary, lines=[*fraction_lines(res.fractions), f"wrote {out}"])

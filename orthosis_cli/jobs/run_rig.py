@@ -1,0 +1,118 @@
+"""``orthosis run-rig``: drive the virtual (or a real) orthosis over CAN through one experiment."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, cast
+
+from orthosis_cli import artefacts
+from orthosis_cli.config import check_choice
+from orthosis_cli.control.controllers import load_controller
+from orthosis_cli.errors import RigError
+from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.model.io import load_model
+from orthosis_cli.rig.config import load_rig_configs
+from orthosis_cli.rig.experiments import EXPERIMENTS
+from orthosis_cli.rig.run import RigRunSpec, run_rig
+from orthosis_cli.rig.transports import TRANSPORTS
+
+
+def summary_lines(out: Path, summary: dict[str, Any]) -> list[str]:
+    """The plain-text summary: files written, device statistics, and the left leg's metrics.
+
+    Parameters
+    ----------
+    out : Path
+        The run's file.
+    summary : dict
+        :func:`orthosis_cli.rig.run.run_rig`'s summary.
+    """
+    lines = [f"wrote {out}" + (f" and {summary['trace']}" if "trace" in summary else "")]
+    dev = summary.get("device")
+    if dev:
+        lines.append(
+            f"device: {dev['ticks']} periods, state {summary['device_state']}, "
+            f"missed command periods {dev['missed_command_periods']}, "
+            f"deadline misses {dev['deadline_misses']} ({100 * dev['deadline_miss_rate']:.2f}%)"
+        )
+    met = summary.get("metrics", {}).get("truth_left") or summary.get("metrics", {}).get("host_left")
+    if met:
+        lines.append(
+            f"peak torque {met['peak_torque_nm']:.2f} Nm, ZMP [{1000 * met['zmp_min_m']:.0f}, "
+            f"{1000 * met['zmp_max_m']:.0f}] mm, hyperextension {met['peak_knee_hyperextension_deg']:.2f} deg"
+        )
+    return lines
+
+
+def run(
+    model: Path,
+    experiment: str,
+    out: Path,
+    controller: Path | None = None,
+    *,
+    transport: str = "virtual",
+    channel: str | None = None,
+    bitrate: int = 1_000_000,
+    config: Path | None = None,
+    truth: Path | None = None,
+    sets: Sequence[str] = (),
+    seed: int | None = None,
+    plot: Path | None = None,
+    overwrite: bool = False,
+    notify: Notify = quiet,
+) -> JobResult:
+    """Run an experiment on the rig; write the run (or dataset) HDF5 and a CAN trace with the same stem.
+
+    A run in which the device faulted is complete and written, and exits 8.
+
+    Parameters
+    ----------
+    model : Path
+        The model the host's controller (and, without a truth model, the device) uses.
+    experiment : str
+        crouch-to-stand, ankle-load, shank-release or thigh-torso-excitation.
+    out : Path
+        The run (or dataset) to write.
+    controller : Path, optional
+        The controller (crouch-to-stand).
+    transport, channel, bitrate :
+        How the host reaches the device (virtual bus, slcan, socketcan).
+    config, truth : Path, optional
+        The rig config and the device's ground truth.
+    sets : sequence of str
+        ``--set`` overrides (``truth.KEY=V`` for the truth).
+    seed : int, optional
+        Overrides the config's seed.
+    plot : Path, optional
+        Also draw Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (datasets).
+    overwrite : bool
+        Replace existing outputs.
+    notify : callable
+        Progress lines (stderr).
+    """
+    check_choice("--experiment", experiment, EXPERIMENTS)
+    check_choice("--transport", transport, TRANSPORTS)
+    cfg, tr = load_rig_configs(config, truth, sets, seed)
+    artefacts.check_outputs(overwrite, out, plot)
+    m = load_model(model)
+    ctrl = load_controller(controller, m) if controller is not None else None
+    spec = RigRunSpec(
+        experiment=cast(Any, experiment), transport=cast(Any, transport), channel=channel, bitrate=bitrate
+    )
+    summary = run_rig(
+        m, ctrl, spec, cfg, tr, out, overwrite=overwrite, inputs=(model, controller, config, truth), progress=notify
+    )
+    if plot is not None:
+        from orthosis_cli.plots.rig import plot_dataset, plot_run
+
+        drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
+        summary["plot"] = str(drawn)
+    result = JobResult(summary=summary, lines=summary_lines(out, summary))
+    faulted = summary.get("faults") or []
+    if faulted:
+        # the run and its data are complete, but a script must be able to tell that the device faulted
+        what = "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faulted)
+        result.exit_code = RigError.exit_code
+        result.error = f"run-rig: the device faulted ({what}); {out} holds the run"
+    return result

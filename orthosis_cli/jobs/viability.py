@@ -1,0 +1,118 @@
+"""``orthosis viability``: the region of viability over balanced initial conditions (Sect. 4.2)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
+from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.model.io import load_model
+from orthosis_cli.parallel import make_executor
+from orthosis_cli.sim import viability as vb
+from orthosis_cli.sim import viability_store as vs
+
+
+def fraction_lines(fractions: dict[str, float]) -> list[str]:
+    """``   viable   17.0 %`` for each outcome.
+
+    Parameters
+    ----------
+    fractions : dict
+        Share of the cells by outcome name.
+    """
+    return [f"{k:>20} {100 * v:6.1f} %" for k, v in fractions.items()]
+
+
+def run(
+    model: Path,
+    controller: Path,
+    out: Path,
+    config: Path | None = None,
+    sets: Sequence[str] = (),
+    model_sets: Sequence[str] = (),
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    shard: str | None = None,
+    resume: bool = False,
+    plot: Path | None = None,
+    overwrite: bool = False,
+    notify: Notify = quiet,
+    progress: Callable[[int, int], None] | None = None,
+) -> JobResult:
+    """Simulate every balanced initial condition of a knee x hip grid and classify it (Figs. 11-12).
+
+    Parameters
+    ----------
+    model, controller : Path
+        The model and controller artefacts.
+    out : Path
+        The map to write (through ``OUT.partial.h5``).
+    config : Path, optional
+        The viability config.
+    sets, model_sets : sequence of str
+        ``--set`` overrides of the config and ``--model-set`` overrides of the model.
+    workers, dask : optional
+        Local worker processes, or a Dask scheduler's address.
+    shard : str, optional
+        ``K/N``: compute only that slice of the chunks.
+    resume : bool
+        Continue from ``OUT.partial.h5``.
+    plot : Path, optional
+        Also draw Fig. 11/12.
+    overwrite : bool
+        Replace existing outputs.
+    notify : callable
+        Progress lines (stderr).
+    progress : callable, optional
+        ``progress(done, total)`` over chunks.
+    """
+    cfg = load(vb.ViabilityConfig, config, sets)
+    sh = vs.parse_shard(shard)
+    m = load_model(model, model_sets)
+    spec = read_spec(controller)
+    ctl = make_controller(spec, m)
+    spec_yaml = dump_yaml(spec_to_mapping(spec))
+    prov = artefacts.Provenance.for_inputs(
+        artefacts.VIABILITY_KIND,
+        [model, controller, config],
+        dump_yaml(cfg),
+        model_overrides=list(model_sets),
+        controller_spec=spec_to_mapping(spec),
+    )
+    artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
+    if resume and not vs.partial_path(out).exists():
+        notify(f"note: --resume: no {vs.partial_path(out)} to continue; starting a fresh run")
+    if plot is not None:
+        from orthosis_cli import plots
+
+        plots.require()
+    kw: dict[str, Any] = {"progress": progress} if progress is not None else {}
+    with make_executor(workers, dask) as ex:
+        res = vs.run(
+            m,
+            ctl,
+            cfg,
+            out,
+            prov,
+            controller_yaml=spec_yaml,
+            executor=ex,
+            shard=sh,
+            resume=resume,
+            overwrite=overwrite,
+            **kw,
+        )
+    notes = []
+    if plot is not None:
+        if sh == (1, 1):
+            from orthosis_cli.plots.sim import viability_figure
+
+            viability_figure(vs.read_map(out), plot, title=ctl.name)
+        else:
+            notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")
+    summary = {"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions}
+    return JobResult(summary=summary, lines=[*fraction_lines(res.fractions), f"wrote {out}"], notes=notes)
