@@ -27,6 +27,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check orthosis_cli tests benchmarks
 	$(BIN)/ruff format --check orthosis_cli tests benchmarks
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 format: $(STAMP)
 	$(BIN)/ruff format orthosis_cli tests benchmarks

@@ -29,7 +29,8 @@ from typing import Any
 
 import yaml
 
-from orthosis_cli import __version__
+from orthosis_cli._version import __version__
+from orthosis_cli.config import read_yaml
 from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
 
 SCHEMA_VERSION = 1
@@ -251,7 +252,6 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
 
 def read_yaml_artefact(path: str | Path, expected: str | Sequence[str] | None = None) -> dict[str, Any]:
     """Read a YAML artefact; strip and check its header.  The body is returned."""
-    from orthosis_cli.config import read_yaml
 
     p = Path(path)
     data = read_yaml(p)
@@ -288,7 +288,6 @@ def artefact_kind(path: str | Path) -> str | None:
     if is_hdf5(p):
         with open_h5(p) as fh:
             return str(fh.attrs["kind"])
-    from orthosis_cli.config import read_yaml
 
     kind = read_yaml(p).get("kind")
     return str(kind) if kind is not None else None
@@ -314,7 +313,6 @@ def describe(path: str | Path) -> dict[str, Any]:
         if "inputs" in attrs and isinstance(attrs["inputs"], str):
             attrs["inputs"] = json.loads(attrs["inputs"])
         return {"path": str(p), "format": "hdf5", "attributes": attrs, "contents": contents}
-    from orthosis_cli.config import read_yaml
 
     data = read_yaml(p)
     header = {k: data.get(k) for k in ("kind", "schema_version", "provenance") if k in data}

@@ -22,8 +22,8 @@ from typing import Any, Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli import artefacts
-from orthosis_cli.config import FieldError, require
+from orthosis_cli import artefacts, config
+from orthosis_cli.config import FieldError, require, to_mapping
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.pendulum import as_array, link_rows
 
@@ -227,7 +227,6 @@ def make_controller(spec: ControllerSpec, model: Model) -> Controller:
 
 def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> ControllerSpec:
     """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis)."""
-    from orthosis_cli import config
 
     p = Path(path)
     data = artefacts.read_body(p, (artefacts.CONTROLLER_KIND, artefacts.SYNTHESIS_KIND), "spec_yaml")
@@ -236,7 +235,6 @@ def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> 
 
 
 def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
-    from orthosis_cli.config import to_mapping
 
     out: dict[str, Any] = {"type": spec.type}
     if spec.mbc is not None:

@@ -36,8 +36,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orthosis_cli.control.controllers import MBC_GAIN_NAMES, mbc_basis
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.friction import ankle_damping_coefficient
+from orthosis_cli.model.pendulum import link_rows
 
 Array = NDArray[Any]
 
@@ -118,7 +120,6 @@ class AffineClosedLoop:
 
 
 def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop:
-    from orthosis_cli.control.controllers import mbc_basis
 
     plant = linear_plant(model, friction_mode)
     P0, Pk, D0, Dk = mbc_basis(model)
@@ -132,7 +133,6 @@ def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop
 
 def table7(model: Model, friction_mode: str = "paper") -> dict[str, dict[str, float]]:
     """Appendix 2 / Table 7: each entry of K-hat and D-hat as constant + gain multipliers."""
-    from orthosis_cli.control.controllers import MBC_GAIN_NAMES
 
     aff = mbc_affine(model, friction_mode)
     out: dict[str, dict[str, float]] = {}
@@ -150,7 +150,6 @@ def table7(model: Model, friction_mode: str = "paper") -> dict[str, dict[str, fl
 
 def nullspace_ratios(model: Model) -> tuple[float, float]:
     r"""Appendix 1: velocity ratios :math:`\dot q_2/\dot q_1`, :math:`\dot q_3/\dot q_1` with L = L'' = 0 at upright."""
-    from orthosis_cli.model.pendulum import link_rows
 
     p1, _, p3, _, p5, _ = model.geometry.phi
     r_L = link_rows(model.geometry, Q0)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.config import positive
+from orthosis_cli.config import FieldError, positive
 
 Array = NDArray[Any]
 
@@ -44,8 +44,6 @@ class ObjectiveConfig:
     def __post_init__(self) -> None:
         positive(self.w_real, "w_real")
         if not (self.w_imag >= 0):
-            from orthosis_cli.config import FieldError
-
             raise FieldError("w_imag", f"must be >= 0, got {self.w_imag!r}")
         positive(self.p_limit_nm_per_rad, "p_limit_nm_per_rad")
         positive(self.d_limit_nm_s_per_rad, "d_limit_nm_s_per_rad")

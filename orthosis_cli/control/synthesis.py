@@ -28,8 +28,16 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import FieldError, require
-from orthosis_cli.control.controllers import MBC_GAIN_NAMES, ControllerSpec, LinearGains, MBCGains
+from orthosis_cli import artefacts
+from orthosis_cli.config import FieldError, dump_yaml, require
+from orthosis_cli.control.controllers import (
+    MBC_GAIN_NAMES,
+    ControllerSpec,
+    LinearGains,
+    MBCGains,
+    read_spec,
+    spec_to_mapping,
+)
 from orthosis_cli.control.lqr import weights_from_vector
 from orthosis_cli.control.multistart import (
     AnnealingConfig,
@@ -43,8 +51,9 @@ from orthosis_cli.control.objective import ObjectiveConfig
 from orthosis_cli.control.problems import Evaluation, MBCProblem, Problem, build_problem, is_stable
 from orthosis_cli.control.sampling import sample_starts
 from orthosis_cli.control.selection import ScreenVerdict, select
-from orthosis_cli.errors import ConfigError, SynthesisError
+from orthosis_cli.errors import ArtefactError, ConfigError, SynthesisError
 from orthosis_cli.model import Model
+from orthosis_cli.parallel import SerialExecutor
 
 Array = NDArray[Any]
 
@@ -186,7 +195,6 @@ def synthesize(
         ``screen(problem, starts)`` judges every start before selection; required by
         ``selection: lowest-J-screened``.
     """
-    from orthosis_cli.parallel import SerialExecutor
 
     if seed < 0:
         raise SynthesisError(f"--seed: expected a non-negative integer, got {seed}")
@@ -253,7 +261,6 @@ def yaml_path_for(out: str | Path) -> Path:
 
 def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: bool) -> tuple[Path, Path]:
     """Check both outputs before any work: ``out`` is HDF5, the YAML copy differs from it, neither exists."""
-    from orthosis_cli import artefacts
 
     out_p = Path(out)
     if not artefacts.has_hdf5_suffix(out_p):
@@ -279,10 +286,6 @@ def write_result(
     were written completely.
     """
     import yaml
-
-    from orthosis_cli import artefacts
-    from orthosis_cli.config import dump_yaml
-    from orthosis_cli.control.controllers import spec_to_mapping
 
     out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
     cfg_yaml = dump_yaml(result.cfg)
@@ -374,9 +377,6 @@ def read_synthesis(path: str | Path) -> SynthesisArtefact:
     path : str or Path
         The HDF5 file that ``orthosis synthesize --out`` wrote.
     """
-    from orthosis_cli import artefacts
-    from orthosis_cli.control.controllers import read_spec
-    from orthosis_cli.errors import ArtefactError
 
     spec = read_spec(path)
     with artefacts.open_h5(path, artefacts.SYNTHESIS_KIND) as fh:

@@ -23,7 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from orthosis_cli.config import positive, require
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import AnkleData
 from orthosis_cli.identify.params import AnkleParams
@@ -166,8 +167,6 @@ def identify(data: AnkleData, cfg: AnkleIdentConfig = AnkleIdentConfig()) -> Ank
 
 def write(path: Any, res: AnkleResult, prov: Any, overwrite: bool) -> None:
     """The ``orthosis/ankle-params`` artefact: /params_yaml plus the fit's diagnostics."""
-    from orthosis_cli import artefacts
-    from orthosis_cli.config import dump_yaml
 
     x = np.array([getattr(res.params, n) for n in NAMES])
     curve_th = np.linspace(res.data.angle.min(), res.data.angle.max(), 400)

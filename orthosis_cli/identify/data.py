@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.errors import DataError, InputNotFoundError
+from orthosis_cli.errors import ArtefactError, DataError, InputNotFoundError
 
 Array = NDArray[Any]
 
@@ -156,8 +156,6 @@ def _read_csv(path: Path, experiment: str) -> dict[str, Array]:
 
 
 def _open_dataset(path: Path, experiment: str) -> Any:
-    from orthosis_cli import artefacts
-    from orthosis_cli.errors import ArtefactError
 
     cm = artefacts.open_h5(path, DATASET_KIND)
     fh = cm.__enter__()

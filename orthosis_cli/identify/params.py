@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-from orthosis_cli import artefacts
+from orthosis_cli import artefacts, config
 from orthosis_cli.config import FieldError, finite, non_negative, positive
 from orthosis_cli.model.params import AnkleStiffness, Assumptions, Links
 
@@ -113,7 +113,6 @@ PARAM_KINDS: dict[type, str] = {
 
 def read_params(cls: type[T], path: str | Path) -> T:
     """Read a parameter set from an identify artefact (HDF5) or a hand-written YAML."""
-    from orthosis_cli import config
 
     p = Path(path)
     data = artefacts.read_body(p, PARAM_KINDS[cls], "params_yaml")

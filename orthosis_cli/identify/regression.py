@@ -20,6 +20,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli.config import FieldError
 from orthosis_cli.errors import DataError
 
 Array = NDArray[Any]
@@ -28,7 +29,6 @@ T = TypeVar("T")
 
 def physical(build: Callable[[], T], source: str) -> T:
     """Build a parameter set; an unphysical estimate (negative inertia...) becomes a DataError naming the data."""
-    from orthosis_cli.config import FieldError
 
     try:
         return build()

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import non_negative, positive, require
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml, non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ShankData
 from orthosis_cli.identify.params import AnkleParams, ShankParams
@@ -205,8 +206,6 @@ def _rms_or_inf(solve: Any, thr: float) -> float:
 
 
 def write(path: Any, res: ShankResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
-    from orthosis_cli import artefacts
-    from orthosis_cli.config import dump_yaml
 
     comp: dict[str, Any] = {"compression": "gzip", "shuffle": True}
     with artefacts.write_h5(path, prov, overwrite) as fh:

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import non_negative, positive, require
+from orthosis_cli import artefacts
+from orthosis_cli.config import dump_yaml, non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ThighTorsoData
 from orthosis_cli.identify.params import ThighTorsoParams
@@ -159,8 +160,6 @@ def identify(data: ThighTorsoData, cfg: ThighTorsoIdentConfig = ThighTorsoIdentC
 
 
 def write(path: Any, res: ThighTorsoResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
-    from orthosis_cli import artefacts
-    from orthosis_cli.config import dump_yaml
 
     with artefacts.write_h5(path, prov, overwrite) as fh:
         fh["params_yaml"] = dump_yaml(res.params)

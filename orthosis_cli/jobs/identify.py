@@ -19,6 +19,7 @@ from orthosis_cli.identify import thigh_torso as thigh_torso_id
 from orthosis_cli.identify.data import read_ankle, read_shank, read_thigh_torso
 from orthosis_cli.identify.params import PARAM_KINDS, AnkleParams, ShankParams, ThighTorsoParams, read_params
 from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.plots.identify import ankle_figure, shank_figure, thigh_torso_figure
 
 #: a standard error above this share of the estimate means the data hardly determine it
 UNDETERMINED_RELATIVE_ERROR = 0.25
@@ -105,8 +106,6 @@ def identify_ankle(
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[AnkleParams], [data, config], dump_yaml(cfg))
     ankle_id.write(out, res, prov, overwrite)
     if plot is not None:
-        from orthosis_cli.plots.identify import ankle_figure
-
         ankle_figure(res, plot, overwrite)
     s = ankle_id.summary(res)
     return _result(out, s, [f"RMS moment error {s['rms_nm']:.4f} Nm; wrote {out}"])
@@ -152,8 +151,6 @@ def identify_shank(
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ShankParams], [data, ankle, config], dump_yaml(cfg))
     shank_id.write(out, res, prov, overwrite, cfg.smoothing_p)
     if plot is not None:
-        from orthosis_cli.plots.identify import shank_figure
-
         shank_figure(res, plot, overwrite)
     s = shank_id.summary(res)
     held = " (m1 x1 held from the config)" if s["mass_moment_held"] else ""
@@ -200,8 +197,6 @@ def identify_thigh_torso(
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ThighTorsoParams], [data, config], dump_yaml(cfg))
     thigh_torso_id.write(out, res, prov, overwrite, cfg.smoothing_p)
     if plot is not None:
-        from orthosis_cli.plots.identify import thigh_torso_figure
-
         thigh_torso_figure(res, plot, overwrite)
     s = thigh_torso_id.summary(res)
     closing = [

@@ -8,6 +8,7 @@ from pathlib import Path
 from orthosis_cli import artefacts
 from orthosis_cli.jobs import JobResult
 from orthosis_cli.jobs.viability import fraction_lines
+from orthosis_cli.plots.sim import viability_figure
 from orthosis_cli.sim import viability_store as vs
 
 
@@ -29,8 +30,6 @@ def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: 
     prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
     res = vs.merge(shards, out, prov, overwrite)
     if plot is not None:
-        from orthosis_cli.plots.sim import viability_figure
-
         viability_figure(vs.read_map(out), plot)
     summary = {"out": str(out), "fractions": res.fractions}
     return JobResult(summary=summary, lines=[*fraction_lines(res.fractions), f"wrote {out}"])

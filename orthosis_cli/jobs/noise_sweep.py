@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orthosis_cli.config import load
 from orthosis_cli.errors import ConfigError, DataError
 from orthosis_cli.identify import ankle, shank, thigh_torso
 from orthosis_cli.identify.data import AnkleData, ShankData, ThighTorsoData
@@ -186,7 +187,6 @@ def run_job(
     short : bool
         Shortened experiments (:func:`short_experiments`).
     """
-    from orthosis_cli.config import load
 
     if not scales or any(not (math.isfinite(s) and s >= 0) for s in scales):
         raise ConfigError(f"--scales: expected non-negative numbers, got {list(scales)}")

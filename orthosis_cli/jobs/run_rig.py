@@ -12,6 +12,7 @@ from orthosis_cli.control.controllers import load_controller
 from orthosis_cli.errors import RigError
 from orthosis_cli.jobs import JobResult, Notify, quiet
 from orthosis_cli.model.io import load_model
+from orthosis_cli.plots.rig import plot_dataset, plot_run
 from orthosis_cli.rig.config import load_rig_configs
 from orthosis_cli.rig.experiments import EXPERIMENTS
 from orthosis_cli.rig.run import RigRunSpec, run_rig
@@ -104,8 +105,6 @@ def run(
         m, ctrl, spec, cfg, tr, out, overwrite=overwrite, inputs=(model, controller, config, truth), progress=notify
     )
     if plot is not None:
-        from orthosis_cli.plots.rig import plot_dataset, plot_run
-
         drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
         summary["plot"] = str(drawn)
     result = JobResult(summary=summary, lines=summary_lines(out, summary))

@@ -6,12 +6,13 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from orthosis_cli import artefacts
+from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.jobs import JobResult
 from orthosis_cli.model.io import load_model
+from orthosis_cli.plots.sim import trajectory_figure
 from orthosis_cli.sim.simulate import SimulateConfig, simulate, write_trajectory
 
 
@@ -51,8 +52,6 @@ def run(
         raise ConfigError("--compare overlays the linearisation on the figure: it needs --plot")
     artefacts.check_outputs(overwrite, out, plot)
     if plot is not None:
-        from orthosis_cli import plots
-
         plots.require()
     m = load_model(model, model_sets)
     spec = read_spec(controller)
@@ -69,8 +68,6 @@ def run(
     )
     write_trajectory(out, traj, prov, overwrite)
     if plot is not None:
-        from orthosis_cli.plots.sim import trajectory_figure
-
         ref = simulate(m, make_controller(replace(spec, type="linearized-mbc"), m), cfg) if compare else None
         trajectory_figure(traj, plot, compare=ref)
     d = traj.metrics.as_dict()

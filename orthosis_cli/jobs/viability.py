@@ -6,12 +6,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from orthosis_cli import artefacts
+from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
 from orthosis_cli.jobs import JobResult, Notify, quiet
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
+from orthosis_cli.plots.sim import viability_figure
 from orthosis_cli.sim import viability as vb
 from orthosis_cli.sim import viability_store as vs
 
@@ -88,8 +89,6 @@ def run(
     if resume and not vs.partial_path(out).exists():
         notify(f"note: --resume: no {vs.partial_path(out)} to continue; starting a fresh run")
     if plot is not None:
-        from orthosis_cli import plots
-
         plots.require()
     kw: dict[str, Any] = {"progress": progress} if progress is not None else {}
     with make_executor(workers, dask) as ex:
@@ -109,8 +108,6 @@ def run(
     notes = []
     if plot is not None:
         if sh == (1, 1):
-            from orthosis_cli.plots.sim import viability_figure
-
             viability_figure(vs.read_map(out), plot, title=ctl.name)
         else:
             notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")

@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from orthosis_cli import artefacts
 from orthosis_cli.errors import ConfigError
 
 
@@ -55,7 +56,6 @@ def save(fig: Any, path: str | Path, *, overwrite: bool = True, dpi: int = 120, 
     **savefig
         More keyword arguments of :meth:`~matplotlib.figure.Figure.savefig`.
     """
-    from orthosis_cli import artefacts
 
     p = Path(path)
     fmt = p.suffix.lower().lstrip(".") or "png"

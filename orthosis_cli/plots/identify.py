@@ -11,12 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from orthosis_cli.identify.ankle import NAMES, model_moment
 from orthosis_cli.plots import pyplot, save
 
 
 def ankle_figure(res: Any, path: Path, overwrite: bool = False) -> None:
     """Fig. 4: applied moment against angular displacement, with the fitted Eq. 8."""
-    from orthosis_cli.identify.ankle import NAMES, model_moment
 
     plt = pyplot()
     d = res.data

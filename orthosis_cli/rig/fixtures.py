@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from orthosis_cli.model import Model, ModelParams
 from orthosis_cli.model.params import Inertial
+from orthosis_cli.model.pendulum import solve3
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.rig.config import Truth
 from orthosis_cli.sim.kernel import eval_held, pack_plant, step_held
@@ -84,8 +85,6 @@ def constrained_accel(
     if external is not None:
         rhs = rhs + external
     if len(free) == 3:
-        from orthosis_cli.model.pendulum import solve3
-
         return solve3(plant.model.mass_matrix(q), rhs)
     M = plant.model.mass_matrix(q)
     idx = np.array(free)

@@ -36,7 +36,7 @@ from orthosis_cli.control.controllers import Controller
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.sim import integrate, kernel
-from orthosis_cli.sim.metrics import MetricThresholds
+from orthosis_cli.sim.metrics import MetricThresholds, compute
 
 Array = NDArray[Any]
 
@@ -205,8 +205,6 @@ def reference_cells(
     numpy path itself.
     """
     from scipy.integrate import solve_ivp
-
-    from orthosis_cli.sim.metrics import compute
 
     X0 = initial_states(model, knee_deg, hip_deg)
     plant = Plant(model, cfg.plant)

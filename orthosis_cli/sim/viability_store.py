@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import artefacts
 from orthosis_cli.artefacts import VIABILITY_KIND
 from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller
@@ -28,6 +29,7 @@ from orthosis_cli.errors import ArtefactError, ConfigError, InterruptedRunError,
 from orthosis_cli.interrupts import deferred_interrupts
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant
+from orthosis_cli.parallel import SerialExecutor
 from orthosis_cli.sim import kernel
 from orthosis_cli.sim.viability import (
     CELL_DATASETS,
@@ -216,8 +218,6 @@ def run(
     """
     import h5py
 
-    from orthosis_cli.parallel import SerialExecutor
-
     out = Path(out)
     part = partial_path(out)
     if out.exists() and not overwrite:
@@ -299,8 +299,6 @@ def run(
 def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: bool = False) -> ViabilityRun:
     """Combine shard files of one map into one artefact, identical to an unsharded run."""
     import h5py
-
-    from orthosis_cli import artefacts
 
     if not shards:
         raise ConfigError("merge: no shard files given")
@@ -399,7 +397,6 @@ class ViabilityMap:
 
 
 def read_map(path: str | Path) -> ViabilityMap:
-    from orthosis_cli import artefacts
 
     with artefacts.open_h5(path, VIABILITY_KIND) as fh:
         try:
