@@ -18,6 +18,11 @@ def load(path: Any) -> Any:
 
     The object type follows the artefact's ``kind`` (a :class:`~orthosis_cli.model.Model`
     for ``orthosis/model``, a controller for ``orthosis/controller``, ...).
+
+    Parameters
+    ----------
+    path : str or Path
+        An artefact written by this tool, or a hand-written YAML with a ``kind``.
     """
     from orthosis_cli.api import load as _load
 

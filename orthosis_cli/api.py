@@ -29,7 +29,13 @@ class Kind:
     returns: str
 
     def load(self, path: Path) -> Any:
-        """Read ``path`` with this kind's loader."""
+        """Read ``path`` with this kind's loader (imported on first use).
+
+        Parameters
+        ----------
+        path : Path
+            An artefact of this kind.
+        """
         module, _, name = self.loader.partition(":")
         return getattr(importlib.import_module(module), name)(path)
 

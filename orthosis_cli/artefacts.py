@@ -52,6 +52,13 @@ YAML_SUFFIXES = (".yaml", ".yml")
 
 
 def sha256_file(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, as hex, for an artefact's ``inputs`` record.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to hash; a missing file or a directory raises this tool's input errors (exit 2).
+    """
     h = hashlib.sha256()
     try:
         with open(path, "rb") as fh:
@@ -80,10 +87,24 @@ class Provenance:
     def for_inputs(
         cls, kind: str, inputs: Sequence[str | Path | None], config_yaml: str = "", **extra: Any
     ) -> Provenance:
+        """Provenance recording the path and SHA-256 of each input.
+
+        Parameters
+        ----------
+        kind : str
+            The artefact kind (one of the ``*_KIND`` strings).
+        inputs : sequence of str, Path or None
+            The files the artefact was made from; ``None`` entries (optional inputs not given) are skipped.
+        config_yaml : str
+            The resolved config, as YAML text.
+        **extra
+            Further header fields, kept as given.
+        """
         recs = [{"path": str(p), "sha256": sha256_file(p)} for p in inputs if p is not None]
         return cls(kind=kind, config_yaml=config_yaml, inputs=recs, extra=dict(extra))
 
     def as_attrs(self) -> dict[str, Any]:
+        """The HDF5 root attributes; ``inputs`` and any non-scalar extra field become JSON text."""
         attrs: dict[str, Any] = {
             "kind": self.kind,
             "schema_version": self.schema_version,
@@ -97,6 +118,7 @@ class Provenance:
         return attrs
 
     def as_yaml_header(self) -> dict[str, Any]:
+        """The top-level ``kind``, ``schema_version`` and ``provenance`` keys of a YAML artefact."""
         prov: dict[str, Any] = {
             "created": self.created,
             "tool_version": self.tool_version,
@@ -124,6 +146,17 @@ def check_output(path: str | Path, overwrite: bool, formats: Sequence[str] = (),
     With ``formats`` (names of :data:`_FORMATS`), the suffix must be one that the
     writer really produces: an HDF5 file named ``x.yaml`` would be written fine
     and then be unreadable by every command that trusts the suffix.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output to be written.
+    overwrite : bool
+        Allow replacing an existing file.
+    formats : sequence of str
+        The formats the writer can produce (``hdf5``, ``yaml``, ``figure``, ``markdown``); empty for any suffix.
+    option : str
+        The option named in the error message.
     """
     p = Path(path)
     if formats:
@@ -141,7 +174,19 @@ def check_output(path: str | Path, overwrite: bool, formats: Sequence[str] = (),
 def check_outputs(
     overwrite: bool, out: str | Path, plot: str | Path | None = None, out_formats: Sequence[str] = ("hdf5",)
 ) -> None:
-    """Check ``--out`` (of ``out_formats``) and an optional ``--plot`` figure before any work."""
+    """Check ``--out`` (of ``out_formats``) and an optional ``--plot`` figure before any work.
+
+    Parameters
+    ----------
+    overwrite : bool
+        Allow replacing existing files.
+    out : str or Path
+        The command's ``--out``.
+    plot : str or Path, optional
+        The command's ``--plot`` figure.
+    out_formats : sequence of str
+        The formats ``out`` may have (see :func:`check_output`).
+    """
     check_output(out, overwrite, out_formats)
     if plot is not None:
         check_output(plot, overwrite, ("figure",), option="--plot")
@@ -149,7 +194,17 @@ def check_outputs(
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; rename it into place on success."""
+    """Yield a temporary path next to ``path``; rename it into place on success.
+
+    On an exception the temporary file is removed and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        The final output.
+    overwrite : bool
+        Allow replacing an existing file (checked before and again at the rename).
+    """
     final = check_output(path, overwrite)
     fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
@@ -171,7 +226,17 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
 
 @contextlib.contextmanager
 def write_h5(path: str | Path, prov: Provenance, overwrite: bool = False) -> Iterator[Any]:
-    """Open a new HDF5 artefact for writing (atomically); root attrs are set first."""
+    """Open a new HDF5 artefact for writing (atomically); root attrs are set first.
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact to write.
+    prov : Provenance
+        Its kind and provenance, written as root attributes.
+    overwrite : bool
+        Replace an existing file.
+    """
     import h5py
 
     with atomic_path(path, overwrite) as tmp, h5py.File(tmp, "w") as fh:
@@ -181,12 +246,36 @@ def write_h5(path: str | Path, prov: Provenance, overwrite: bool = False) -> Ite
 
 
 def write_text(path: str | Path, text: str, overwrite: bool = False) -> Path:
+    """Write a UTF-8 text file atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output.
+    text : str
+        Its contents.
+    overwrite : bool
+        Replace an existing file.
+    """
     with atomic_path(path, overwrite) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
 
 
 def write_yaml_artefact(path: str | Path, prov: Provenance, body: dict[str, Any], overwrite: bool = False) -> Path:
+    """Write a YAML artefact: the provenance header, then the body's keys.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output.
+    prov : Provenance
+        Its kind and provenance.
+    body : dict
+        The artefact's contents.
+    overwrite : bool
+        Replace an existing file.
+    """
     doc = prov.as_yaml_header()
     doc.update(body)
     return write_text(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), overwrite)
@@ -197,6 +286,13 @@ HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def has_hdf5_suffix(path: str | Path) -> bool:
+    """Whether ``path`` ends in ``.h5`` or ``.hdf5`` (in any case).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file name.
+    """
     return Path(path).suffix.lower() in HDF5_SUFFIXES
 
 
@@ -205,6 +301,11 @@ def is_hdf5(path: str | Path) -> bool:
 
     An ``.h5`` without the signature is still HDF5 to the reader, which then says it is
     damaged (an empty or truncated file must not be parsed as YAML).
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact; an unreadable file without an HDF5 suffix is not HDF5.
     """
     if has_hdf5_suffix(path):
         return True
@@ -230,7 +331,15 @@ def _check_kind(path: Path, found: str | None, version: Any, expected: str | Seq
 
 @contextlib.contextmanager
 def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> Iterator[Any]:
-    """Open an HDF5 artefact for reading, checking its kind and schema version."""
+    """Open an HDF5 artefact for reading, checking its kind and schema version.
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact.
+    expected : str or sequence of str, optional
+        The kinds accepted; ``None`` accepts any kind (the ``kind`` attribute must still be present).
+    """
     import h5py
 
     p = Path(path)
@@ -251,7 +360,15 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
 
 
 def read_yaml_artefact(path: str | Path, expected: str | Sequence[str] | None = None) -> dict[str, Any]:
-    """Read a YAML artefact; strip and check its header.  The body is returned."""
+    """Read a YAML artefact; strip and check its header.  The body is returned.
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact.
+    expected : str or sequence of str, optional
+        The kinds accepted; ``None`` accepts any.  A file without a ``kind`` (hand-written) passes.
+    """
 
     p = Path(path)
     data = read_yaml(p)
@@ -268,6 +385,15 @@ def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> 
     """The YAML body of a small artefact: a hand-editable YAML file, or the ``/dataset`` text of an HDF5 one.
 
     The kind is checked either way; the YAML header (kind, schema_version, provenance) is not returned.
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact.
+    expected : str or sequence of str
+        The kinds accepted.
+    dataset : str
+        The HDF5 text dataset holding the YAML body (e.g. ``model_yaml``).
     """
     p = Path(path)
     if not is_hdf5(p):
@@ -283,7 +409,13 @@ def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> 
 
 
 def artefact_kind(path: str | Path) -> str | None:
-    """The declared kind of any artefact (None for a hand-written YAML without one)."""
+    """The declared kind of any artefact (None for a hand-written YAML without one).
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact.
+    """
     p = Path(path)
     if is_hdf5(p):
         with open_h5(p) as fh:
@@ -294,7 +426,16 @@ def artefact_kind(path: str | Path) -> str | None:
 
 
 def describe(path: str | Path) -> dict[str, Any]:
-    """Kind, schema version, provenance and contents of an artefact (for ``info``)."""
+    """Kind, schema version, provenance and contents of an artefact (for ``info``).
+
+    For HDF5 the contents are every dataset's shape and dtype and every group's attribute names;
+    for YAML they are the body's top-level keys.
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact.
+    """
     p = Path(path)
     if is_hdf5(p):
         with open_h5(p) as fh:

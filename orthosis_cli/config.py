@@ -37,31 +37,86 @@ class FieldError(ValueError):
 
 
 def require(cond: bool, key: str, message: str) -> None:
-    """Raise :class:`FieldError` for ``key`` unless ``cond`` holds."""
+    """Raise :class:`FieldError` for ``key`` unless ``cond`` holds.
+
+    Parameters
+    ----------
+    cond : bool
+        The check that must hold.
+    key : str
+        The field, relative to the dataclass being validated.
+    message : str
+        What is wrong, shown after the file and dotted key.
+    """
     if not cond:
         raise FieldError(key, message)
 
 
 def positive(value: float, key: str) -> None:
+    """Require a finite number > 0.
+
+    Parameters
+    ----------
+    value : float
+        The field's value.
+    key : str
+        The field, relative to the dataclass being validated.
+    """
     require(bool(math.isfinite(value) and value > 0), key, f"must be a positive number, got {value!r}")
 
 
 def non_negative(value: float, key: str) -> None:
+    """Require a finite number >= 0.
+
+    Parameters
+    ----------
+    value : float
+        The field's value.
+    key : str
+        The field, relative to the dataclass being validated.
+    """
     require(bool(math.isfinite(value) and value >= 0), key, f"must be >= 0, got {value!r}")
 
 
 def finite(value: float, key: str) -> None:
+    """Require a finite number (not NaN or infinite).
+
+    Parameters
+    ----------
+    value : float
+        The field's value.
+    key : str
+        The field, relative to the dataclass being validated.
+    """
     require(bool(math.isfinite(value)), key, f"must be a finite number, got {value!r}")
 
 
 def check_choice(option: str, value: str, choices: Sequence[str]) -> None:
-    """Refuse ``value`` of ``option`` unless it is one of ``choices``, naming them."""
+    """Refuse ``value`` of ``option`` unless it is one of ``choices``, naming them.
+
+    Parameters
+    ----------
+    option : str
+        The command-line option, as shown in the error.
+    value : str
+        What the user gave.
+    choices : sequence of str
+        The accepted values.
+    """
     if value not in choices:
         raise ConfigError(f"{option} {value!r}: expected one of: {', '.join(choices)}")
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Parse a YAML file that must hold a mapping at its top level."""
+    """Parse a YAML file that must hold a mapping at its top level.
+
+    An empty file is an empty mapping; a missing, unreadable or invalid file is a user error naming the path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -85,7 +140,13 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Split ``dotted.key=value``; the value is parsed as a YAML scalar/list."""
+    """Split ``dotted.key=value``; the value is parsed as a YAML scalar/list.
+
+    Parameters
+    ----------
+    text : str
+        One override as typed; an empty value means null.
+    """
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key:
@@ -98,7 +159,19 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
-    """Return a copy of ``data`` with each ``dotted.key=value`` applied."""
+    """Return a copy of ``data`` with each ``dotted.key=value`` applied.
+
+    Missing sections along a dotted key are created; the result is validated afterwards, like the file.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed config; not modified.
+    overrides : sequence of str
+        ``dotted.key=value`` changes, applied in order.
+    source : str
+        Named in errors (the config file).
+    """
     out = _deepcopy(data)
     for text in overrides:
         key, value = parse_override(text)
@@ -242,7 +315,17 @@ def _build(cls: type[T], data: Mapping[str, Any], where: str) -> T:
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], source: str = "<config>") -> T:
-    """Build the dataclass ``cls`` from ``data``; errors name ``source`` and the key."""
+    """Build the dataclass ``cls`` from ``data``; errors name ``source`` and the key.
+
+    Parameters
+    ----------
+    cls : type
+        The (frozen) config dataclass.
+    data : mapping
+        The parsed YAML; unknown keys, missing keys and wrong types are refused.
+    source : str
+        Named in errors (the file, or the option that supplied the values).
+    """
     return _build(cls, data, f"{source}: ")
 
 
@@ -251,6 +334,17 @@ def check_override_keys(cls: type, overrides: Sequence[str], option: str = "--se
 
     Checked before the overrides are merged, so that a typo in ``--set`` is not
     reported against the config file it would have landed in.
+
+    Parameters
+    ----------
+    cls : type
+        The config dataclass the overrides apply to.
+    overrides : sequence of str
+        ``dotted.key=value`` changes.
+    option : str
+        The option that gave them, as shown in errors.
+    shown_prefix : str
+        Prepended to the key in errors, so it reads as the user typed it (e.g. ``truth.``).
     """
     for text in overrides:
         key, _ = parse_override(text)
@@ -292,6 +386,21 @@ def load(
     ``kind`` and ``schema_version`` of hand-editable artefacts).  Errors in an
     override name ``option`` and the key as the user typed it (``shown_prefix``
     + key).
+
+    Parameters
+    ----------
+    cls : type
+        The config dataclass.
+    path : str or Path, optional
+        The YAML file; ``None`` for the defaults (plus overrides).
+    overrides : sequence of str
+        ``dotted.key=value`` changes, checked against the schema before they are merged.
+    ignore : sequence of str
+        Top-level keys dropped before validation.
+    option : str
+        The option the overrides came from, as shown in errors.
+    shown_prefix : str
+        Prepended to an override's key in errors.
     """
     check_override_keys(cls, overrides, option, shown_prefix)
     source = str(path) if path is not None else option
@@ -302,7 +411,13 @@ def load(
 
 
 def to_mapping(obj: Any) -> Any:
-    """Dataclass (nested) -> plain YAML-serialisable structure."""
+    """Dataclass (nested) -> plain YAML-serialisable structure.
+
+    Parameters
+    ----------
+    obj : Any
+        A dataclass instance, list, tuple or scalar; tuples become lists.
+    """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, (list, tuple)):
@@ -313,5 +428,11 @@ def to_mapping(obj: Any) -> Any:
 
 
 def dump_yaml(obj: Any) -> str:
-    """YAML text for a dataclass or mapping, keys in declaration order."""
+    """YAML text for a dataclass or mapping, keys in declaration order.
+
+    Parameters
+    ----------
+    obj : Any
+        What to serialise (through :func:`to_mapping`).
+    """
     return yaml.safe_dump(to_mapping(obj), sort_keys=False, default_flow_style=None)

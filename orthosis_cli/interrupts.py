@@ -22,7 +22,15 @@ class Terminated(KeyboardInterrupt):
 
 
 def raise_terminated(signum: int, frame: FrameType | None) -> None:
-    """A SIGTERM handler for the CLI's main thread."""
+    """A SIGTERM handler for the CLI's main thread: raise :class:`Terminated`.
+
+    Parameters
+    ----------
+    signum : int
+        The signal's number.
+    frame : frame, optional
+        The interrupted frame (unused).
+    """
     raise Terminated
 
 
@@ -34,10 +42,18 @@ class StopRequest:
         self.signum: int | None = None
 
     def set(self, signum: int = signal.SIGINT) -> None:
+        """Request a stop.
+
+        Parameters
+        ----------
+        signum : int
+            The signal that asked for it; it decides :attr:`exit_code`.
+        """
         self.signum = signum
         self._event.set()
 
     def is_set(self) -> bool:
+        """Whether a stop has been requested."""
         return self._event.is_set()
 
     @property
@@ -64,6 +80,11 @@ def deferred_interrupts(
 
     Signal handlers can only be installed from the main thread; elsewhere the
     request is still yielded (and can be set by hand) but no handler changes.
+
+    Parameters
+    ----------
+    signums : tuple of signal.Signals
+        The signals to defer; the previous handlers are restored on leaving the block.
     """
     req = StopRequest()
     if threading.current_thread() is not threading.main_thread():

@@ -22,13 +22,25 @@ R = TypeVar("R")
 
 
 class Executor(Protocol):
+    """What every executor offers: run a function over items, yield results as they finish, and close."""
+
     #: number of tasks that can run at once
     workers: int
     description: str
 
-    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]: ...
+    def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        """Yield ``(index, fn(items[index]))`` as each task finishes, in any order.
 
-    def close(self) -> None: ...
+        Parameters
+        ----------
+        fn : callable
+            The task; a picklable (module-level) function of one item.
+        items : sequence
+            Its inputs; picklable plain data.
+        """
+
+    def close(self) -> None:
+        """Release the workers (or the cluster connection)."""
 
     def __enter__(self) -> Executor: ...
 
@@ -49,6 +61,7 @@ def single_threaded_blas() -> None:
 
 
 def default_workers() -> int:
+    """The number of cores this process may run on (its CPU affinity), at least 1."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
@@ -77,6 +90,15 @@ class SerialExecutor(_Base):
         self.description = "1 process (in-process)"
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        """Yield ``(index, fn(item))`` for each item, in order, one at a time.
+
+        Parameters
+        ----------
+        fn : callable
+            The task.
+        items : sequence
+            Its inputs.
+        """
         for i, item in enumerate(items):
             yield i, fn(item)
 
@@ -123,6 +145,17 @@ class LocalExecutor(_Base):
         )
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        """Yield ``(index, result)`` as tasks finish, submitting more as they do.
+
+        Tasks not yet started when the caller stops iterating (or a task raises) are cancelled.
+
+        Parameters
+        ----------
+        fn : callable
+            The task; a picklable (module-level) function.
+        items : sequence
+            Its inputs; picklable.
+        """
         pending: dict[Future[R], int] = {}
         it = iter(enumerate(items))
         limit = 2 * self.workers
@@ -148,6 +181,7 @@ class LocalExecutor(_Base):
                 fut.cancel()
 
     def close(self) -> None:
+        """Cancel pending tasks and wait for the worker processes to exit."""
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -173,6 +207,17 @@ class DaskExecutor(_Base):
         self.description = f"Dask cluster at {address} ({self.workers} threads)"
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
+        """Submit every task to the cluster at once; yield ``(index, result)`` as each completes.
+
+        Tasks still on the cluster when the caller stops iterating are cancelled.
+
+        Parameters
+        ----------
+        fn : callable
+            The task; picklable, and importable on the Dask workers.
+        items : sequence
+            Its inputs; picklable.
+        """
         from distributed import as_completed
 
         futures = self._client.map(fn, list(items), pure=False)
@@ -184,11 +229,20 @@ class DaskExecutor(_Base):
             self._client.cancel(futures)
 
     def close(self) -> None:
+        """Close the connection to the scheduler (the cluster keeps running)."""
         self._client.close()
 
 
 def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
-    """The executor for ``--workers N`` or ``--dask ADDRESS`` (not both)."""
+    """The executor for ``--workers N`` or ``--dask ADDRESS`` (not both).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local processes; 1 runs in-process, ``None`` uses every available core.
+    dask : str, optional
+        A Dask scheduler's address (``tcp://host:8786``).
+    """
     if dask and workers is not None:
         raise ConfigError("--workers and --dask: give one (on a cluster, the Dask workers do the work)")
     if dask:
@@ -202,7 +256,15 @@ def make_executor(workers: int | None = None, dask: str | None = None) -> Execut
 
 
 def ordered(results: Iterator[tuple[int, R]], n: int) -> list[R]:
-    """Collect ``(index, result)`` pairs into a list in index order."""
+    """Collect ``(index, result)`` pairs into a list in index order.
+
+    Parameters
+    ----------
+    results : iterator of (int, result)
+        What :meth:`Executor.imap_unordered` yields.
+    n : int
+        The number of tasks.
+    """
     out: list[Any] = [None] * n
     for i, r in results:
         out[i] = r

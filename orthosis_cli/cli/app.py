@@ -67,6 +67,7 @@ app.command("noise-sweep")(noise_sweep.main)
 
 
 def main() -> None:
+    """The ``orthosis`` entry point: set up the process's BLAS threads and signals, then run the app."""
     import signal
 
     from orthosis_cli.interrupts import raise_terminated

@@ -53,6 +53,7 @@ GLOBAL = {"debug": False}
 
 
 def overrides(values: Optional[list[str]]) -> list[str]:
+    """A repeatable option's values as a list (empty when the option was not given)."""
     return list(values or [])
 
 
@@ -81,6 +82,7 @@ def cli_errors(debug: bool) -> Iterator[None]:
 
 
 def emit_json(obj: Any) -> None:
+    """Print ``obj`` as indented JSON on stdout; arrays become lists and paths strings."""
     sys.stdout.write(json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
     sys.stdout.flush()
 

@@ -32,6 +32,7 @@ class ProgressBar:
         return self
 
     def update(self, done: int, total: int, **fields: str) -> None:
+        """Show ``done`` of ``total`` and new values of the text columns (nothing off a terminal)."""
         if self._progress is None:
             return
         if self._task is None:

@@ -20,7 +20,13 @@ Notify = Callable[[str], None]
 
 
 def quiet(_: str) -> None:
-    """A :data:`Notify` that drops its message."""
+    """A :data:`Notify` that drops its message.
+
+    Parameters
+    ----------
+    _ : str
+        The progress line (ignored).
+    """
 
 
 @dataclass

@@ -44,6 +44,11 @@ DEFAULT_SEEDS = (1, 2, 3)
 
 @dataclasses.dataclass(frozen=True)
 class SweepRow:
+    """One (scale, seed) of the sweep: every estimate's error and each fit's RMS torque residual.
+
+    ``rms`` is keyed ``ankle``, ``shank``, ``knee`` and ``hip`` (Nm); NaN marks a fit that was refused.
+    """
+
     scale: float
     seed: int
     #: parameter name -> relative error (absolute error in rad for ankle angles)
@@ -61,6 +66,11 @@ def short_experiments(cfg: RigConfig) -> RigConfig:
     The thigh-torso excitation keeps about the paper's frequencies (0.375 and
     0.25 Hz: 3 and 2 cycles in one 8 s period; faster ones near the hanging
     pendulum's modes trip the speed guard); the ankle has 12 load levels per direction.
+
+    Parameters
+    ----------
+    cfg : RigConfig
+        The rig config whose experiments are replaced; everything else is kept.
     """
     ex = cfg.experiments
     return dataclasses.replace(
@@ -85,7 +95,24 @@ def run(
     truth: Truth,
     configs: tuple[ankle.AnkleIdentConfig, shank.ShankIdentConfig, thigh_torso.ThighTorsoIdentConfig] | None = None,
 ) -> list[SweepRow]:
-    """Record and identify at every (scale, seed); ``truth`` is made the identification truth first."""
+    """Record and identify at every (scale, seed); ``truth`` is made the identification truth first.
+
+    Parameters
+    ----------
+    model : Model
+        The model the rig's device stands for; with ``truth``, it gives the true parameters.
+    scales : sequence of float
+        Multipliers of every random noise level.
+    seeds : sequence of int
+        The rig seeds run at each scale.
+    cfg : RigConfig
+        The rig config (its experiments; the seed is replaced).
+    truth : Truth
+        The device's ground truth.
+    configs : tuple of (AnkleIdentConfig, ShankIdentConfig, ThighTorsoIdentConfig), optional
+        The identification configs; by default the defaults, with the shank's mass moment of the truth's
+        fixture and thigh-torso smoothing 0.9999.
+    """
     truth = rid.identification_truth(truth)
     a_cfg, s_cfg, t_cfg = configs or (
         ankle.AnkleIdentConfig(),
@@ -137,7 +164,13 @@ def run(
 
 
 def worst_by_scale(rows: Sequence[SweepRow]) -> dict[float, dict[str, float]]:
-    """For each noise scale, the worst error over seeds of every parameter (NaN: a fit was refused)."""
+    """For each noise scale, the worst error over seeds of every parameter (NaN: a fit was refused).
+
+    Parameters
+    ----------
+    rows : sequence of SweepRow
+        What :func:`run` returns.
+    """
     out: dict[float, dict[str, float]] = {}
     for r in rows:
         cur = out.setdefault(r.scale, {})
@@ -148,7 +181,13 @@ def worst_by_scale(rows: Sequence[SweepRow]) -> dict[float, dict[str, float]]:
 
 
 def format_table(rows: Sequence[SweepRow]) -> str:
-    """The worst error over seeds of every parameter at every scale, and the median RMS errors."""
+    """The worst error over seeds of every parameter at every scale, and the median RMS errors.
+
+    Parameters
+    ----------
+    rows : sequence of SweepRow
+        What :func:`run` returns.
+    """
     worst = worst_by_scale(rows)
     scales = sorted(worst)
     names = list(worst[scales[0]])

@@ -24,6 +24,16 @@ def _fmt_eigs(eigs: list[list[float]]) -> str:
 
 
 def section_model(out: Path) -> list[str]:
+    """The assembled model's Phi (``model.h5``), its Eq. 16 coefficients and Appendix 1 null-space ratios.
+
+    The ratios of Table 6 as printed are added when ``configs/paper/model.yaml`` is found from the working
+    directory.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     m = load_model(out / "model.h5")
     lines = ["## Model (Eq. 11, Table 6)", "", "| parameter | assembled |", "| --- | --- |"]
     for i, v in enumerate(m.phi_full, start=1):
@@ -51,6 +61,15 @@ def section_model(out: Path) -> list[str]:
 
 
 def section_identified(out: Path) -> list[str]:
+    """The identified model (``model_identified.h5``) against Table 6, with standard errors.
+
+    Empty when the folder has no identified model.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     f = out / "model_identified.h5"
     if not f.exists():
         return []
@@ -77,6 +96,13 @@ def section_identified(out: Path) -> list[str]:
 
 
 def section_analyze(out: Path) -> list[str]:
+    """The closed-loop linearisations (``analyze_*.json``) beside the paper's Appendix 2 eigenvalues.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     lines = ["", "## Closed-loop linearisation (`orthosis analyze`)", ""]
     lines += ["| controller | friction mode | J | stable | eigenvalues |", "| --- | --- | --- | --- | --- |"]
     for name in ("analyze_mbc", "analyze_mbc_table7_mode", "analyze_lqr", "analyze_synth_mbc", "analyze_synth_lqr"):
@@ -97,6 +123,15 @@ def section_analyze(out: Path) -> list[str]:
 
 
 def section_synthesis(out: Path) -> list[str]:
+    """The gain syntheses (``synth_mbc.json``, ``synth_lqr.json``) and their nonlinear screens.
+
+    Empty when the folder has neither.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     lines = ["", "## Gain synthesis (`orthosis synthesize`, Sect. 3.1, 4.1)", ""]
     lines += [
         "| type | starts | selection | chosen J (start) | screen passed | chosen on the screen | "
@@ -148,6 +183,13 @@ def _ms(v: float | None) -> str:
 
 
 def section_simulation(out: Path) -> list[str]:
+    """The crouch-to-stand simulations (``sim_*.json``) against Sect. 4.1, and the ZMP by foot mass.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     rows = [
         ("MBC, full friction", "sim_mbc", "15.5 Nm", "2.7 s"),
         ("MBC, frictionless", "sim_mbc_frictionless", "", "2.7 s"),
@@ -195,6 +237,13 @@ def section_simulation(out: Path) -> list[str]:
 
 
 def section_viability(out: Path) -> list[str]:
+    """The regions of viability (``viability_mbc.json``, ``viability_lqr.json``) against Sect. 4.2.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     lines = ["", "## Regions of viability (`orthosis viability`, Sect. 4.2)", ""]
     names = ("viable", "knee_hyperextension", "zmp_exit", "both", "destabilised", "no_balanced_ic")
     lines += ["| controller | " + " | ".join(names) + " | hyperextension in total | paper |"]
@@ -213,6 +262,13 @@ def section_viability(out: Path) -> list[str]:
 
 
 def section_rig(out: Path) -> list[str]:
+    """Crouch-to-stand on the virtual rig (``rig_mbc.json``, ``rig_lqr.json``), one row per metrics view.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     lines = ["", "## Crouch-to-stand on the virtual rig (`orthosis run-rig`, Sect. 5)", ""]
     lines += ["| controller | view | peak torque | settling | ZMP min..max | knee hyperext. |", "| --- " * 6 + "|"]
     for c in ("mbc", "lqr"):

@@ -16,7 +16,17 @@ from orthosis_cli.plots import pyplot, save
 
 
 def ankle_figure(res: Any, path: Path, overwrite: bool = False) -> None:
-    """Fig. 4: applied moment against angular displacement, with the fitted Eq. 8."""
+    """Fig. 4: applied moment against angular displacement, with the fitted Eq. 8.
+
+    Parameters
+    ----------
+    res : AnkleResult
+        What :func:`orthosis_cli.identify.ankle.identify` returns.
+    path : Path
+        The figure to write (format by suffix).
+    overwrite : bool
+        Replace an existing file.
+    """
 
     plt = pyplot()
     d = res.data
@@ -35,7 +45,17 @@ def ankle_figure(res: Any, path: Path, overwrite: bool = False) -> None:
 
 
 def shank_figure(res: Any, path: Path, overwrite: bool = False) -> None:
-    """Fig. 5: the release responses and the moment predicted by Eq. 9 against the ankle-model input."""
+    """Fig. 5: the release responses and the moment predicted by Eq. 9 against the ankle-model input.
+
+    Parameters
+    ----------
+    res : ShankResult
+        What :func:`orthosis_cli.identify.shank.identify` returns.
+    path : Path
+        The figure to write (format by suffix).
+    overwrite : bool
+        Replace an existing file.
+    """
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for k in np.unique(res.trial):
@@ -55,7 +75,17 @@ def shank_figure(res: Any, path: Path, overwrite: bool = False) -> None:
 
 
 def thigh_torso_figure(res: Any, path: Path, overwrite: bool = False) -> None:
-    """Fig. 7: applied torques, joint angles, and the torques predicted by Eq. 10."""
+    """Fig. 7: applied torques, joint angles, and the torques predicted by Eq. 10.
+
+    Parameters
+    ----------
+    res : ThighTorsoResult
+        What :func:`orthosis_cli.identify.thigh_torso.identify` returns.
+    path : Path
+        The figure to write (format by suffix).
+    overwrite : bool
+        Replace an existing file.
+    """
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     rms = res.params.rms_nm or [0.0, 0.0]

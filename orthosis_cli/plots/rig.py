@@ -14,7 +14,20 @@ from orthosis_cli.plots import pyplot, save
 
 
 def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
-    """Draw the left leg as the host saw it (solid) and the device's truth (dashed) to ``out``."""
+    """Draw the left leg as the host saw it (solid) and the device's truth (dashed) to ``out``.
+
+    The host's ZMP is computed from the model's accelerations under the commanded torques; the truth is drawn
+    only when the run recorded it.
+
+    Parameters
+    ----------
+    run : str or Path
+        A rig run (``orthosis/rig-run``).
+    model : Model
+        The host's model: its ZMP and support region.
+    out : str or Path
+        The figure to write.
+    """
     plt = pyplot()
     with open_h5(run, RIG_RUN_KIND) as fh:
         t = np.asarray(fh["host/t_s"])
@@ -63,7 +76,15 @@ def plot_run(run: str | Path, model: Model, out: str | Path) -> Path:
 
 
 def plot_dataset(path: str | Path, out: str | Path) -> Path:
-    """Fig. 4 / 5 / 7-style view of an identification dataset written by the rig."""
+    """Fig. 4 / 5 / 7-style view of an identification dataset written by the rig.
+
+    Parameters
+    ----------
+    path : str or Path
+        The dataset (``orthosis/dataset``): ankle-load, shank-release or thigh-torso-excitation.
+    out : str or Path
+        The figure to write.
+    """
     plt = pyplot()
     with open_h5(path, DATASET_KIND) as fh:
         exp = str(fh.attrs["experiment"])

@@ -18,7 +18,17 @@ from orthosis_cli.plots import pyplot, save
 
 
 def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
-    """Angles (deg from upright), torques (Nm) and ZMP (mm) against time."""
+    """Angles (deg from upright), torques (Nm) and ZMP (mm) against time.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulation (its support region is shaded).
+    path : str or Path
+        The figure to write.
+    compare : Trajectory, optional
+        A second run drawn dashed, labelled linearised (Fig. 9).
+    """
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(6.5, 7.5), sharex=True)
     q0 = np.array([np.pi / 2, 0.0, 0.0])
@@ -57,7 +67,17 @@ _MARKERS = {
 
 
 def viability_figure(vmap: Any, path: str | Path, title: str = "") -> Path:
-    """Peak torque over the grid (x knee, y hip, deg), outcome markers on top."""
+    """Peak torque over the grid (x knee, y hip, deg), outcome markers on top.
+
+    Parameters
+    ----------
+    vmap : ViabilityMap
+        The map to draw.
+    path : str or Path
+        The figure to write.
+    title : str
+        Follows "region of viability" in the title (the controller's name).
+    """
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5.5))
     K, H = np.meshgrid(vmap.knee_deg, vmap.hip_deg)
