@@ -337,6 +337,8 @@ class ThighTorsoConfig:
 
 @dataclass(frozen=True)
 class ExperimentsConfig:
+    """The four experiments' settings (``experiments`` in rig.yaml), one section each."""
+
     crouch_to_stand: CrouchConfig = field(default_factory=CrouchConfig)
     ankle_load: AnkleLoadConfig = field(default_factory=AnkleLoadConfig)
     shank_release: ShankReleaseConfig = field(default_factory=ShankReleaseConfig)
@@ -378,6 +380,7 @@ class RigConfig:
 
     @property
     def period_s(self) -> float:
+        """The control period, s (``1 / control_rate_hz``)."""
         return 1.0 / self.control_rate_hz
 
 

@@ -60,6 +60,13 @@ LEGS = ("Left", "Right")
 
 @dataclass
 class DeviceStats:
+    """The device's counters over a run (``summary["device"]`` of ``run-rig``).
+
+    Periods run, enabled periods in which a leg had no fresh command, skipped
+    activations and the worst lateness in real time (s), the compute time of every
+    period (s), and the periods in which the guard clamped a command.
+    """
+
     ticks: int = 0
     missed_command_periods: int = 0
     deadline_misses: int = 0
@@ -68,6 +75,7 @@ class DeviceStats:
     torque_clamped_periods: int = 0
 
     def as_dict(self) -> dict[str, Any]:
+        """The counters as a JSON-ready dict, with the deadline-miss rate and the median and maximum tick time (s)."""
         tt = np.asarray(self.tick_time_s) if self.tick_time_s else np.zeros(1)
         return {
             "ticks": self.ticks,
@@ -149,7 +157,17 @@ class Device:
             self._event("state", s.name.lower().replace("_", "-"), why)
 
     def raise_fault(self, f: Fault, detail: str = "", *, immediate: bool = False) -> None:
-        """Latch a fault; the torque is zero from now on; safe-off follows."""
+        """Latch a fault; the torque is zero from now on; safe-off follows.
+
+        Parameters
+        ----------
+        f : Fault
+            The fault; one already latched is ignored.
+        detail : str
+            Free text for the fault event.
+        immediate : bool
+            Go to safe-off at once (e-stop, host lost) instead of after ``fault_reaction_periods``.
+        """
         if self.faults & f.bit:
             return
         self.faults |= f.bit
@@ -165,6 +183,16 @@ class Device:
 
     # -- receiving ----------------------------------------------------------------
     def receive(self, msg: can.Message) -> None:
+        """Handle one frame: a heartbeat (one period in lock-step), a torque command, the bench load, a control command.
+
+        A frame that fails its E2E check is rejected and counted; ``e2e_max_consecutive_errors``
+        in a row of one message raise E2E.  Frames the host does not send are ignored.
+
+        Parameters
+        ----------
+        msg : can.Message
+            A frame off the bus.
+        """
         try:
             fr = self.proto.decode(msg)
         except E2EError as exc:
@@ -235,6 +263,14 @@ class Device:
         return np.clip(out, -limit, limit)
 
     def tick(self) -> None:
+        """One control period: state machine, watchdog and guard, the plant's step, then the period's frames.
+
+        ``boot`` ends after ``boot_periods``.  When enabled, the watchdog counts the
+        period if either leg has no fresh command, the guard checks the measured state
+        (the joint ranges on the standing fixture only) and clamps the held commands.
+        A fault moves on to safe-off after ``fault_reaction_periods``.  The period ends
+        with ``JointStateLeft/Right``, ``Imu`` and ``DeviceStatus``, which closes it for the host.
+        """
         t0 = time.perf_counter()
         cfg = self.cfg
         if self.state == State.BOOT and self.tick_count >= cfg.boot_periods:
@@ -387,7 +423,13 @@ class Device:
             self.publish_status()
 
     def serve_forever(self, stop: threading.Event) -> None:
-        """Run until ``stop`` is set: lock-step on host heartbeats, or real time on the device's clock."""
+        """Run until ``stop`` is set: lock-step on host heartbeats, or real time on the device's clock.
+
+        Parameters
+        ----------
+        stop : threading.Event
+            Set by another thread to end the loop; checked between frames (lock-step) or periods (real time).
+        """
         if self.cfg.timing == "lockstep":
             while not stop.is_set():
                 msg = self.bus.recv(timeout=0.02)

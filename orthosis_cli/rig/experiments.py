@@ -63,6 +63,13 @@ class HostLog:
     rows: list[dict[str, Any]] = field(default_factory=list)
 
     def array(self, key: str) -> Array:
+        """One column of the rows, stacked along a first (period) axis; empty when there are no rows.
+
+        Parameters
+        ----------
+        key : str
+            A row's key (``t_s``, ``tick``, ``q``, ``qd``, ``u_cmd``, ``guard``, ...).
+        """
         return np.stack([np.asarray(r[key]) for r in self.rows]) if self.rows else np.zeros((0,))
 
 
@@ -83,7 +90,24 @@ def _row(host: Host, t: float, obs: Observation, est: Estimate, u: Array, guard:
 
 
 def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink: Any = None) -> HostLog:
-    """Enable, run the controller on the host's estimates, disable."""
+    """Enable, run the controller on the host's estimates, disable.
+
+    The rig config's fault injection (torque offset, commands that stop, an e-stop)
+    acts here.  The run ends after ``duration_s`` or :data:`TAIL_PERIODS` periods
+    after the device left ``enabled``; a device that does not report ``enabled``
+    within :data:`ENABLE_TIMEOUT_S` raises :class:`~orthosis_cli.errors.RigError`.
+
+    Parameters
+    ----------
+    host : Host
+        The host, on the bus to a device in the standing fixture.
+    controller : Controller
+        Computes the (2, 2) torques from the host's estimates.
+    duration_s : float
+        How long to run, s from the first command.
+    sink : callable, optional
+        Receives each period's host row as it is taken (the recorder).
+    """
     log = HostLog()
     fi = host.cfg.faults
     obs = host.bring_up()
@@ -139,7 +163,27 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
 def ankle_load(
     host: Host, model: Model, cfg: Any, sink: Any = None, instruments: Instruments | None = None
 ) -> dict[str, Array]:
-    """Known moments in both directions; settled IMU angle (foot frame) at each."""
+    r"""Known moments in both directions; settled IMU angle (foot frame) at each.
+
+    Parameters
+    ----------
+    host : Host
+        The host, on the bus to a device in the foot-shank fixture.
+    model : Model
+        The host's model; its :math:`\theta^*` places the foot frame.
+    cfg : AnkleLoadConfig
+        The levels, ramp, hold and averaging times.
+    sink : callable, optional
+        Receives each period's host row.
+    instruments : Instruments, optional
+        The load cell that records each moment; the applied moment is recorded when None.
+
+    Returns
+    -------
+    dict of array
+        ``moment_nm``, ``angle_rad`` (rad, foot frame) and ``direction`` (+1, -1; +1 for the start) per load point:
+        the unloaded start, then ``steps`` levels in each direction.
+    """
     host.bring_up()
     dt = host.dt
     theta_star = model.ankle.theta_star
@@ -188,7 +232,25 @@ def ankle_load(
 
 
 def shank_release(host: Host, model: Model, cfg: Any, sink: Any = None) -> list[dict[str, Any]]:
-    """A cable load in each direction, then the cut; the free response in the foot frame."""
+    r"""A cable load in each direction, then the cut; the free response in the foot frame.
+
+    Parameters
+    ----------
+    host : Host
+        The host, on the bus to a device in the foot-shank fixture.
+    model : Model
+        The host's model; its :math:`\theta^*` places the foot frame.
+    cfg : ShankReleaseConfig
+        The cable moment, ramp and hold, the recording window and the hand's push.
+    sink : callable, optional
+        Receives each period's host row.
+
+    Returns
+    -------
+    list of dict
+        One trial per direction (+1, then -1): ``t_s`` (s from the start of the record,
+        ``pre_release_s`` before the cut), ``angle_rad``, ``release_time_s`` and ``direction``.
+    """
     host.bring_up()
     dt = host.dt
     theta_star = model.ankle.theta_star
@@ -234,7 +296,15 @@ def shank_release(host: Host, model: Model, cfg: Any, sink: Any = None) -> list[
 
 
 def excitation(t: Array | float, cfg: Any) -> Array:
-    """The excitation torques [knee, hip] of Sect. 2.5 at time(s) t."""
+    """The excitation torques [knee, hip] of Sect. 2.5 at time(s) t, shape (..., 2) Nm.
+
+    Parameters
+    ----------
+    t : float or array
+        Time from the start of the excitation, s.
+    cfg : ThighTorsoConfig
+        Amplitudes, cycle counts and period.
+    """
     tt = np.asarray(t, dtype=float)
     uk = cfg.knee_amplitude_nm * np.sin(2 * math.pi * cfg.knee_cycles * tt / cfg.period_s)
     uh = -cfg.hip_amplitude_nm * np.sin(2 * math.pi * cfg.hip_cycles * tt / cfg.period_s)
@@ -244,7 +314,28 @@ def excitation(t: Array | float, cfg: Any) -> Array:
 def thigh_torso_excitation(
     host: Host, shank_angle: float, cfg: Any, sink: Any = None, instruments: Instruments | None = None
 ) -> dict[str, Array]:
-    """Open-loop excitation of the upside-down double pendulum; angles in Eq. 10's frame."""
+    """Open-loop excitation of the upside-down double pendulum; angles in Eq. 10's frame.
+
+    The run stops early (an ``abort`` event) when the device leaves ``enabled``.
+
+    Parameters
+    ----------
+    host : Host
+        The host, on the bus to a device in the upside-down fixture.
+    shank_angle : float
+        The fixture's held shank angle, rad; plus the knee angle it gives the thigh angle of Eq. 10.
+    cfg : ThighTorsoConfig
+        Amplitudes, cycle counts, period and number of periods.
+    sink : callable, optional
+        Receives each period's host row.
+    instruments : Instruments, optional
+        The torque measurement recorded with the data; the commanded torque is recorded when None.
+
+    Returns
+    -------
+    dict of array
+        ``t_s`` (s), ``q_rad`` (n, 2) [thigh, hip] of the left leg and ``u_nm`` (n, 2) [knee, hip].
+    """
     obs = host.bring_up()
     dt = host.dt
     n = round(cfg.period_s * cfg.periods / dt)

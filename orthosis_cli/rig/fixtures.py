@@ -45,7 +45,17 @@ ABSENT_INERTIA_KG_M2 = 1e-12
 
 
 def leg_params(truth: Truth, base: ModelParams) -> tuple[ModelParams, ModelParams]:
-    """(left, right) model parameters of the device: extra Coulomb friction and the right leg's asymmetry."""
+    """(left, right) model parameters of the device: extra Coulomb friction and the right leg's asymmetry.
+
+    Both are the same object when the right leg's scales are 1.
+
+    Parameters
+    ----------
+    truth : Truth
+        The device's ground truth; ``ideal`` is applied first.
+    base : ModelParams
+        The parameters both legs start from.
+    """
     t = truth.effective()
     fr = base.friction
     if t.extra_friction.enabled:
@@ -65,7 +75,15 @@ def leg_params(truth: Truth, base: ModelParams) -> tuple[ModelParams, ModelParam
 
 
 def shank_only(params: ModelParams, truth: Truth) -> ModelParams:
-    """The foot-shank fixture's parameters: Table 4's shank, links 2-3 absent."""
+    """The foot-shank fixture's parameters: Table 4's shank, links 2-3 absent.
+
+    Parameters
+    ----------
+    params : ModelParams
+        A leg's parameters; all but the inertial ones are kept.
+    truth : Truth
+        Its ``fixture`` gives the shank's mass moment (kg m) and inertia (kg m²).
+    """
     fx = truth.fixture
     eps = ABSENT_INERTIA_KG_M2
     return replace(
@@ -80,6 +98,19 @@ def constrained_accel(
     """Accelerations with the joints not in ``free`` held at rest: solve only the free rows.
 
     ``external`` (..., 3) is added to the right-hand side (the bench load).
+
+    Parameters
+    ----------
+    plant : Plant
+        The dynamics: its right-hand side and its model's mass matrix.
+    q, qd : array (..., 3)
+        Joint angles (rad) and velocities (rad/s).
+    u_act : array (..., 2)
+        Actuator torques [knee, hip], Nm.
+    free : tuple of int
+        The joints that move (0 ankle, 1 knee, 2 hip); with all three the full system is solved.
+    external : array (..., 3), optional
+        Joint torques added to the right-hand side, Nm.
     """
     rhs = plant.rhs(q, qd, u_act)
     if external is not None:
@@ -122,10 +153,27 @@ class Legs:
             eval_held(x, self._packed, u)
 
     def model(self, leg: int) -> Model:
+        """The :class:`Model` of one leg (the same for both when the legs are symmetric).
+
+        Parameters
+        ----------
+        leg : int
+            0 for the left leg, 1 for the right.
+        """
         return self.models[min(leg, len(self.models) - 1)]
 
     def accel(self, q: Array, qd: Array, u: Array, external: Array | None = None) -> Array:
-        """(2, 3) accelerations for (2, 3) states and (2, 2) actuator torques."""
+        """(2, 3) accelerations for (2, 3) states and (2, 2) actuator torques.
+
+        Parameters
+        ----------
+        q, qd : array (2, 3)
+            Both legs' joint angles (rad) and velocities (rad/s).
+        u : array (2, 2)
+            Each leg's actuator torques [knee, hip], Nm.
+        external : array (2, 3), optional
+            Joint torques added to each leg's right-hand side (the foot-shank bench load), Nm.
+        """
         if self._packed is not None and external is None:
             return eval_held(np.concatenate([q, qd], axis=1), self._packed, u)[:, :3]
         if len(self.plants) == 1:
@@ -137,7 +185,19 @@ class Legs:
         return out
 
     def rk4(self, q: Array, qd: Array, u: Array, h: float, external: Array | None = None) -> tuple[Array, Array]:
-        """One RK4 step of length ``h`` with the torque held (zero-order hold)."""
+        """One RK4 step of length ``h`` with the torque held (zero-order hold); the new (q, qd).
+
+        Parameters
+        ----------
+        q, qd : array (2, 3)
+            Both legs' joint angles (rad) and velocities (rad/s).
+        u : array (2, 2)
+            Each leg's actuator torques [knee, hip], Nm, held over the step.
+        h : float
+            Step length, s.
+        external : array (2, 3), optional
+            Joint torques added to each leg's right-hand side (the foot-shank bench load), Nm.
+        """
         if self._packed is not None and external is None:
             xn = step_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float), h)
             return xn[:, :3], xn[:, 3:]
@@ -154,7 +214,15 @@ class Legs:
         return qn, qdn
 
     def accel_and_zmp(self, q: Array, qd: Array, u: Array) -> tuple[Array, Array]:
-        """(2, 3) accelerations and the (2,) ZMP they give (standing fixture)."""
+        """(2, 3) accelerations and the (2,) ZMP they give (standing fixture), m.
+
+        Parameters
+        ----------
+        q, qd : array (2, 3)
+            Both legs' joint angles (rad) and velocities (rad/s).
+        u : array (2, 2)
+            Each leg's actuator torques [knee, hip], Nm.
+        """
         if self._packed is not None:
             o = eval_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float))
             return o[:, :3], o[:, 6].copy()
@@ -162,10 +230,23 @@ class Legs:
         return qdd, self.zmp(q, qd, qdd)
 
     def zmp(self, q: Array, qd: Array, qdd: Array) -> Array:
-        """Anterior-positive ZMP of each leg (standing fixture), (2,) m."""
+        """Anterior-positive ZMP of each leg (standing fixture), (2,) m.
+
+        Parameters
+        ----------
+        q, qd, qdd : array (2, 3)
+            Both legs' joint angles (rad), velocities (rad/s) and accelerations (rad/s²).
+        """
         if len(self.models) == 1:
             return np.asarray(self.models[0].zmp(q, qd, qdd))
         return np.array([float(m.zmp(q[i], qd[i], qdd[i])) for i, m in enumerate(self.models)])
 
     def in_support(self, zmp: Array) -> Array:
+        """Whether each ZMP lies in the support region, heel to toe (the left leg's model assumptions).
+
+        Parameters
+        ----------
+        zmp : array (2,)
+            Each leg's anterior-positive ZMP, m from the ankle.
+        """
         return np.asarray(self.models[0].in_support(zmp))

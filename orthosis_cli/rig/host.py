@@ -56,12 +56,22 @@ class Observation:
 
 @dataclass
 class Estimate:
+    """The host's state estimate of both legs: (2, 3) angles (rad) and velocities (rad/s), left leg first."""
+
     q: Array  # (2, 3)
     qd: Array  # (2, 3)
 
 
 @dataclass
 class HostStats:
+    """The host's counters over a run (``summary["host"]`` of ``run-rig``).
+
+    Periods observed; command frames sent, and dropped or corrupted by fault
+    injection; periods with a sensor frame missing; chatter-guard activations (per
+    joint); stale periods skipped in real time; and the round trip of every period
+    (heartbeat to status, s).
+    """
+
     periods: int = 0
     commands_sent: int = 0
     commands_dropped: int = 0
@@ -72,6 +82,7 @@ class HostStats:
     round_trip_s: list[float] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
+        """The counters as a JSON-ready dict, with the median, 99th percentile and maximum round trip (s)."""
         rt = np.asarray(self.round_trip_s) if self.round_trip_s else np.zeros(1)
         return {
             "periods": self.periods,
@@ -130,13 +141,33 @@ class Host:
             self.trace(msg)
 
     def event(self, kind: str, name: str, detail: str = "") -> None:
+        """Record a host event in ``events`` (and pass it to ``on_event``), at the last observation's time and tick.
+
+        Parameters
+        ----------
+        kind : str
+            The kind of event: ``state``, ``command``, ``e2e``, ``inject``, ``abort``.
+        name : str
+            What happened (a state, a command, ...).
+        detail : str
+            Free text (for a state change, the names of the latched faults).
+        """
         ev = {"t_s": self.t, "tick": self.tick, "source": "host", "kind": kind, "name": name, "detail": detail}
         self.events.append(ev)
         if self.on_event is not None:
             self.on_event(ev)
 
     def send_torques(self, u: Array) -> None:
-        """Torque commands for both legs, through the fault injection."""
+        """Torque commands for both legs, through the fault injection.
+
+        Each leg's frame may be dropped (``drop_command_fraction``) or sent with a
+        corrupted CRC (``corrupt_crc_fraction``); both are counted in ``stats``.
+
+        Parameters
+        ----------
+        u : array (2, 2)
+            Each leg's [knee, hip] command, Nm.
+        """
         fi = self.cfg.faults
         for leg, name in enumerate(("TorqueCmdLeft", "TorqueCmdRight")):
             msg = self.proto.encode(name, {"KneeTorque": u[leg, 0], "HipTorque": u[leg, 1]})
@@ -152,13 +183,28 @@ class Host:
             self._send(msg)
 
     def send_control(self, cmd: Command) -> None:
+        """Send a ``DeviceControl`` command and record it as a ``command`` event.
+
+        Parameters
+        ----------
+        cmd : Command
+            ENABLE, DISABLE, RESET or ESTOP.
+        """
         self._send(self.proto.encode("DeviceControl", {"Command": int(cmd)}))
         self.event("command", cmd.name.lower())
 
     def send_bench(self, moment_nm: float) -> None:
+        """Send the bench's ankle moment (``BenchLoad``) to the foot-shank fixture.
+
+        Parameters
+        ----------
+        moment_nm : float
+            The moment, Nm, added to the ankle row of the device's dynamics; the device holds it until the next one.
+        """
         self._send(self.proto.encode("BenchLoad", {"Moment": moment_nm}))
 
     def heartbeat(self) -> None:
+        """Send ``HostHeartbeat`` with the next value of the host's 16-bit count; a lock-step device runs one period."""
         self._send(self.proto.encode("HostHeartbeat", {"Tick": self._hb_tick & 0xFFFF}))
         self._hb_tick += 1
 
@@ -260,7 +306,14 @@ class Host:
 
     # -- estimation -----------------------------------------------------------------
     def calibrate(self, samples: list[Array]) -> None:
-        """Gyro bias and initial shank angle from IMU samples at rest."""
+        """Gyro bias and initial shank angle from IMU samples at rest.
+
+        Parameters
+        ----------
+        samples : list of array (3,)
+            (gyro, f_x, f_y) readings; those with a missing value are left out, and none at all
+            raises :class:`~orthosis_cli.errors.RigError`.
+        """
         a = np.asarray(samples)
         a = a[~np.isnan(a).any(axis=1)]
         if a.size == 0:
@@ -268,7 +321,15 @@ class Host:
         self.filter.reset(tilt(float(a[:, 1].mean()), float(a[:, 2].mean())), float(a[:, 0].mean()))
 
     def estimate(self, obs: Observation, prev: Estimate | None) -> Estimate:
-        """Full state of both legs from the sensors; missing frames hold the previous values."""
+        """Full state of both legs from the sensors; missing frames hold the previous values.
+
+        Parameters
+        ----------
+        obs : Observation
+            This period's frames; the IMU goes through the complementary filter.
+        prev : Estimate, optional
+            The previous period's estimate (None at the start).
+        """
         if np.isnan(obs.imu).any():
             ankle = self.filter.angle
             rate = prev.qd[0, 0] if prev is not None else 0.0
@@ -288,7 +349,24 @@ class Host:
         return Estimate(q=q, qd=qd)
 
     def chatter_guard(self, u: Array, est: Estimate) -> tuple[Array, Array]:
-        """Scale a joint's command while its estimated acceleration is beyond the threshold."""
+        """Scale a joint's command while its estimated acceleration is beyond the threshold.
+
+        The acceleration is the change of the knee and hip velocities since the
+        previous call, over the periods elapsed.  With ``chatter_guard`` off the
+        commands pass unchanged.
+
+        Parameters
+        ----------
+        u : array (2, 2)
+            Each leg's [knee, hip] command, Nm.
+        est : Estimate
+            This period's estimate.
+
+        Returns
+        -------
+        tuple of array
+            The commands to send, and the (2, 2) bool mask of the joints being scaled.
+        """
         h = self.cfg.host
         active = np.zeros((2, 2), dtype=bool)
         vel = est.qd[:, 1:]
@@ -311,6 +389,11 @@ class Host:
         Returns the last ``ready`` observation; the caller enables with
         :meth:`enable` together with its first command, so that the first enabled
         period already applies it.
+
+        Parameters
+        ----------
+        max_periods : int
+            Periods to wait before giving up with :class:`~orthosis_cli.errors.RigError`.
         """
         n_cal = max(round(self.cfg.host.calibration_s / self.dt), 1)
         imu: list[Array] = []
@@ -332,6 +415,12 @@ class Host:
         raise RigError(f"device not ready after {max_periods} periods")
 
     def enable(self, u: Array) -> None:
-        """ENABLE followed by the first torque command (both in the same period)."""
+        """ENABLE followed by the first torque command (both in the same period).
+
+        Parameters
+        ----------
+        u : array (2, 2)
+            Each leg's first [knee, hip] command, Nm.
+        """
         self.send_control(Command.ENABLE)
         self.send_torques(u)

@@ -49,6 +49,11 @@ def identification_truth(truth: Truth) -> Truth:
     * a calibrated accelerometer (zero bias): a bias tilts every IMU angle by a
       constant (0.003 rad for the default bias) that Eq. 8 cannot tell from
       :math:`\theta_p, \theta_d, \theta_0`.
+
+    Parameters
+    ----------
+    truth : Truth
+        The device's ground truth to start from.
     """
     return replace(
         truth,
@@ -59,7 +64,15 @@ def identification_truth(truth: Truth) -> Truth:
 
 
 def scale_noise(truth: Truth, scale: float) -> Truth:
-    """Every random noise level of the sensors and instruments multiplied by ``scale`` (biases kept)."""
+    """Every random noise level of the sensors and instruments multiplied by ``scale`` (biases kept).
+
+    Parameters
+    ----------
+    truth : Truth
+        The device's ground truth.
+    scale : float
+        Factor on the angle, gyro, accelerometer, load-cell and torque noise (0: noiseless).
+    """
     s, i = truth.sensors, truth.instruments
     return replace(
         truth,
@@ -78,7 +91,19 @@ def scale_noise(truth: Truth, scale: float) -> Truth:
 
 
 def record(model: Model, experiment: str, cfg: RigConfig, truth: Truth) -> Dataset:
-    """Run one identification experiment on the virtual rig; the dataset as ``identify-*`` reads it."""
+    """Run one identification experiment on the virtual rig; the dataset as ``identify-*`` reads it.
+
+    Parameters
+    ----------
+    model : Model
+        The host's model, and the device's unless ``truth`` has its own.
+    experiment : str
+        ``ankle-load``, ``shank-release`` or ``thigh-torso-excitation`` (anything else raises ValueError).
+    cfg : RigConfig
+        The rig config; no CAN trace is written.
+    truth : Truth
+        The device's ground truth.
+    """
     if experiment not in IDENTIFICATION_EXPERIMENTS:
         raise ValueError(f"not an identification experiment: {experiment!r}")
     cfg = replace(cfg, trace="none")
@@ -98,13 +123,29 @@ def _device_model(model: Model, truth: Truth) -> Model:
 
 
 def truth_ankle(model: Model, truth: Truth) -> AnkleParams:
-    """Table 3 of the device."""
+    """Table 3 of the device.
+
+    Parameters
+    ----------
+    model : Model
+        The host's model; the device steps it unless ``truth`` has its own.
+    truth : Truth
+        The device's ground truth.
+    """
     a = _device_model(model, truth).params.ankle_stiffness
     return AnkleParams(*a.as_tuple(), description="truth (Table 3 of the rig's model)")
 
 
 def truth_shank(model: Model, truth: Truth) -> ShankParams:
-    """Table 4 of the foot-shank fixture."""
+    """Table 4 of the foot-shank fixture, with the ankle dampings of the device's model.
+
+    Parameters
+    ----------
+    model : Model
+        The host's model; the device steps it unless ``truth`` has its own.
+    truth : Truth
+        The device's ground truth; ``fixture`` gives the shank.
+    """
     p = _device_model(model, truth).params
     return ShankParams(
         mass_moment_kg_m=truth.fixture.shank_mass_moment_kg_m,
@@ -117,7 +158,15 @@ def truth_shank(model: Model, truth: Truth) -> ShankParams:
 
 
 def truth_thigh_torso(model: Model, truth: Truth) -> ThighTorsoParams:
-    """Table 5 of the device (with the extra Coulomb friction, when it is on)."""
+    """Table 5 of the device (with the extra Coulomb friction, when it is on).
+
+    Parameters
+    ----------
+    model : Model
+        The host's model; the device steps it unless ``truth`` has its own.
+    truth : Truth
+        The device's ground truth.
+    """
     p = _device_model(model, truth.effective()).params
     fr = p.friction
     return ThighTorsoParams(

@@ -48,7 +48,15 @@ _TABLE = _crc_table()
 
 
 def crc8_j1850(data: bytes | bytearray, init: int = 0xFF, xor_out: int = 0xFF) -> int:
-    """CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF): ``crc8_j1850(b"123456789") == 0x4B``."""
+    """CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF): ``crc8_j1850(b"123456789") == 0x4B``.
+
+    Parameters
+    ----------
+    data : bytes or bytearray
+        The bytes to protect.
+    init, xor_out : int
+        Initial value and final XOR (0xFF each for SAE J1850).
+    """
     crc = init
     for b in data:
         crc = _TABLE[crc ^ b]
@@ -56,7 +64,15 @@ def crc8_j1850(data: bytes | bytearray, init: int = 0xFF, xor_out: int = 0xFF) -
 
 
 def e2e_crc(data_id: int, payload: bytes | bytearray) -> int:
-    """The frame CRC: over the data ID (low, high byte) and payload bytes 1..n (byte 0 holds the CRC)."""
+    """The frame CRC: over the data ID (low, high byte) and payload bytes 1..n (byte 0 holds the CRC).
+
+    Parameters
+    ----------
+    data_id : int
+        The message's 16-bit data ID (DBC attribute ``E2EDataID``).
+    payload : bytes or bytearray
+        The whole frame; its byte 0 is skipped.
+    """
     return crc8_j1850(bytes((data_id & 0xFF, (data_id >> 8) & 0xFF)) + bytes(payload[1:]))
 
 
@@ -114,6 +130,7 @@ class E2EStats:
         d[k] = d.get(k, 0) + n
 
     def as_dict(self) -> dict[str, Any]:
+        """The counts as a JSON-ready dict of copies, by message name."""
         return {
             "crc_errors": dict(self.crc_errors),
             "counter_errors": dict(self.counter_errors),
@@ -158,13 +175,36 @@ class Protocol:
         self._rx_counter.clear()
 
     def frame_id(self, name: str) -> int:
+        """The CAN arbitration ID of a message of the DBC.
+
+        Parameters
+        ----------
+        name : str
+            The message's name (``TorqueCmdLeft``, ``DeviceStatus``, ...).
+        """
         return int(self._by_name[name].frame_id)
 
     def data_id(self, name: str) -> int:
+        """The E2E data ID of a message (its DBC attribute ``E2EDataID``).
+
+        Parameters
+        ----------
+        name : str
+            The message's name.
+        """
         return self._data_id[name]
 
     def encode(self, name: str, signals: dict[str, float]) -> can.Message:
-        """A protected frame: the next rolling counter and the CRC are filled in."""
+        """A protected frame: the next rolling counter and the CRC are filled in.
+
+        Parameters
+        ----------
+        name : str
+            The message's name in the DBC.
+        signals : dict of str to float
+            Physical signal values by name, in the DBC's units; a missing signal is 0, and each
+            value saturates at its signal's range.  ``Crc`` and ``Counter`` are filled in here.
+        """
         m = self._by_name[name]
         counter = self._tx_counter.get(name, -1) + 1 & 0x0F
         self._tx_counter[name] = counter
@@ -181,7 +221,15 @@ class Protocol:
         return can.Message(arbitration_id=m.frame_id, data=bytes(data), is_extended_id=False)
 
     def decode(self, msg: can.Message) -> Frame | None:
-        """Check and decode a frame; None for an ID not in the DBC.  Raises :class:`E2EError`."""
+        """Check and decode a frame; None for an ID not in the DBC.  Raises :class:`E2EError`.
+
+        Extended-ID and remote frames are not the rig's and also give None.
+
+        Parameters
+        ----------
+        msg : can.Message
+            A frame off the bus.
+        """
         m = self._by_id.get(msg.arbitration_id)
         if m is None or msg.is_extended_id or msg.is_remote_frame:
             return None

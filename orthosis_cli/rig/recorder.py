@@ -56,6 +56,15 @@ class RunRecorder:
         self.fh.flush()
 
     def row(self, group: str, values: dict[str, Any]) -> None:
+        """Buffer one period's row of ``group``; every ``chunk`` rows of the pacing group flush the file.
+
+        Parameters
+        ----------
+        group : str
+            ``host`` or ``truth``.
+        values : dict
+            The row's values by name; each is appended along the first axis of ``/<group>/<name>``.
+        """
         # a real-time device thread adds truth rows while the host thread flushes
         with self._lock:
             buf = self._rows[group]
@@ -67,10 +76,19 @@ class RunRecorder:
                 self.flush()
 
     def event(self, ev: dict[str, Any]) -> None:
+        """Buffer one event as a JSON line of ``/events``; it is written at the next flush.
+
+        Parameters
+        ----------
+        ev : dict
+            The event (``t_s``, ``tick``, ``source``, ``kind``, ``name``, ``detail``); values JSON
+            cannot encode are written as floats.
+        """
         with self._lock:
             self._events.append(json.dumps(ev, default=float))
 
     def flush(self) -> None:
+        """Append the buffered rows and events to their datasets and flush the file to disk."""
         with self._lock:
             self._flush()
 
@@ -107,15 +125,38 @@ class RunRecorder:
         self.fh.flush()
 
     def attrs(self, **values: Any) -> None:
+        """Set root attributes; a value that is not an int, float, str or bool is stored as JSON.
+
+        Parameters
+        ----------
+        **values : Any
+            The attributes by name (``timing``, ``stats``, ``period_s``, ...).
+        """
         for k, v in values.items():
             self.fh.attrs[k] = v if isinstance(v, (int, float, str, bool)) else json.dumps(v, default=float)
 
     def metrics(self, name: str, values: dict[str, Any]) -> None:
+        """Write the group ``/metrics/<name>``, one attribute per metric; None is stored as NaN.
+
+        Parameters
+        ----------
+        name : str
+            The group's name (``host_left``, ``truth_left``, ``truth_right``).
+        values : dict
+            The metrics by name.
+        """
         g = self.fh.require_group(f"metrics/{name}")
         for k, v in values.items():
             g.attrs[k] = np.nan if v is None else v
 
     def close(self, complete: bool) -> None:
+        """Flush, set the root attribute ``complete`` and close the file.
+
+        Parameters
+        ----------
+        complete : bool
+            Whether the run ended normally and its metrics are written.
+        """
         self.flush()
         self.fh.attrs["complete"] = bool(complete)
         self.fh.flush()
@@ -123,7 +164,15 @@ class RunRecorder:
 
 
 def trace_path(out: str | Path, fmt: str) -> Path:
-    """The CAN trace next to the output: same stem, ``.log`` (candump) or ``.asc``."""
+    """The CAN trace next to the output: same stem, ``.log`` (candump) or ``.asc``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The run's (or dataset's) file.
+    fmt : str
+        ``log`` or ``asc`` (the rig config's ``trace``).
+    """
     return Path(out).with_suffix(f".{fmt}")
 
 
@@ -142,6 +191,7 @@ class Trace:
         self.writer.on_message_received(msg)
 
     def close(self) -> None:
+        """Stop the writer, which closes the trace file."""
         self.writer.stop()
 
 

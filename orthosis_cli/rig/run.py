@@ -36,6 +36,12 @@ DATASET_KIND = artefacts.DATASET_KIND
 
 @dataclass(frozen=True)
 class RigRunSpec:
+    """What to run and over which bus: the experiment, the transport, its channel and bitrate (bit/s).
+
+    Without a ``channel`` the virtual transport gets a channel of its own for the run
+    and socketcan uses ``vcan0``; slcan needs one.
+    """
+
     experiment: ex.ExperimentName
     transport: Transport = "virtual"
     channel: str | None = None
@@ -43,18 +49,57 @@ class RigRunSpec:
 
 
 def initial_pose(cfg: RigConfig) -> np.ndarray:
+    """The crouch-to-stand start pose, (3,) rad: ``initial_deg`` with the ankle measured from upright (π/2).
+
+    Parameters
+    ----------
+    cfg : RigConfig
+        Its ``experiments.crouch_to_stand.initial_deg`` (ankle, knee, hip) gives the pose.
+    """
     d = cfg.experiments.crouch_to_stand.initial_deg
     return np.array([math.pi / 2 + math.radians(d[0]), math.radians(d[1]), math.radians(d[2])])
 
 
 def make_device(bus: Any, cfg: RigConfig, truth: Truth, model: Model, experiment: str, **kw: Any) -> Device:
+    """A :class:`Device` on ``bus`` in the fixture of ``experiment``, at its start pose.
+
+    The standing fixture starts at :func:`initial_pose`, the others upright (the
+    upside-down fixture then holds its shank angle).
+
+    Parameters
+    ----------
+    bus : can.BusABC
+        The device's end of the bus.
+    cfg : RigConfig
+        The rig config.
+    truth : Truth
+        The device's ground truth.
+    model : Model
+        Its parameters are the device's unless ``truth`` has its own.
+    experiment : str
+        One of :data:`~orthosis_cli.rig.experiments.EXPERIMENTS`; it picks the fixture.
+    **kw : Any
+        Passed on to :class:`Device` (``on_tick``, ``on_event``).
+    """
     fixture = ex.FIXTURE_OF[experiment]
     q0 = initial_pose(cfg) if fixture == "standing" else np.array([math.pi / 2, 0.0, 0.0])
     return Device(bus, cfg, truth, model.params, fixture, q0, **kw)
 
 
 def host_metrics(model: Model, t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> dict[str, Any]:
-    """Metrics of the host's view; the ZMP from accelerations of the dynamics model (as in Sect. 5)."""
+    """Metrics of the host's view; the ZMP from accelerations of the dynamics model (as in Sect. 5).
+
+    Parameters
+    ----------
+    model : Model
+        The host's model; it gives the accelerations, the ZMP and the support region.
+    t : array (n,)
+        Time, s.
+    q, qd : array (n, 3)
+        One leg's estimated angles (rad) and velocities (rad/s).
+    u : array (n, 2)
+        That leg's commanded [knee, hip] torques, Nm.
+    """
     qdd = Plant(model, PlantOptions()).accel(q, qd, u)
     zmp = model.zmp(q, qd, qdd)
     a = model.params.assumptions
@@ -78,6 +123,35 @@ def run_rig(
     Ctrl-C or SIGTERM stops the run between two periods: the device is told to
     DISABLE, the data recorded so far is kept (``complete = False``) and
     :class:`InterruptedRunError` carries the exit code 128 + signal.
+
+    Parameters
+    ----------
+    model : Model
+        The host's model, and the device's unless ``truth`` has its own.
+    controller : Controller, optional
+        The controller; required for crouch-to-stand, unused by the identification experiments.
+    spec : RigRunSpec
+        The experiment and the transport.
+    cfg : RigConfig
+        The rig config.
+    truth : Truth
+        The in-process device's ground truth; its instruments and upside-down shank angle are
+        used with every transport.
+    out : str or Path
+        The run (crouch-to-stand, streamed as it goes) or the dataset to write; the CAN trace
+        goes next to it.
+    overwrite : bool
+        Replace existing outputs.
+    inputs : tuple of str or Path
+        The input files, for the provenance.
+    progress : callable, optional
+        Receives a line as the run starts.
+
+    Returns
+    -------
+    dict
+        JSON-ready: the host's (and an in-process device's) statistics and E2E counts, the
+        last state seen, :func:`faults_seen`, the trace's path and, for crouch-to-stand, the metrics.
     """
     with deferred_interrupts() as stop_request:
         return _run_rig(model, controller, spec, cfg, truth, out, overwrite, inputs, progress, stop_request)
@@ -209,8 +283,20 @@ def _run_rig(
 
 
 def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Faults the host saw the device raise once it was told to enable (a fault latched from an earlier
-    run and reset during bring-up does not count), each once, from the host's own events."""
+    """Faults the host saw the device raise once it was told to enable, each once, from the host's own events.
+
+    A fault latched from an earlier run and reset during bring-up does not count.
+
+    Parameters
+    ----------
+    events : list of dict
+        The host's events (``Host.events``).
+
+    Returns
+    -------
+    list of dict
+        ``t_s``, ``tick``, ``state`` (``fault`` or ``safe-off``) and ``faults`` (their names) of each.
+    """
     out: list[dict[str, Any]] = []
     enabled = False
     last = ""

@@ -46,10 +46,18 @@ class Fault(enum.IntEnum):
 
     @property
     def bit(self) -> int:
+        """This fault's bit in ``FaultFlags`` (``1 << (code - 1)``)."""
         return 1 << (self.value - 1)
 
 
 def fault_names(flags: int) -> list[str]:
+    """The lower-case names of the faults set in a ``FaultFlags`` mask, in code order.
+
+    Parameters
+    ----------
+    flags : int
+        The ``FaultFlags`` bit mask.
+    """
     return [f.name.lower() for f in Fault if flags & f.bit]
 
 
@@ -71,7 +79,15 @@ class Guard:
         return np.where(self.heat < self.budget, lim.torque_limit_nm, lim.continuous_torque_nm)
 
     def torque(self, command: Array) -> tuple[Array, Fault | None]:
-        """Clamped torque for one period, and a TORQUE fault if the command was implausible."""
+        """Clamped torque for one period, and a TORQUE fault if the command was implausible.
+
+        A period whose command is clamped is counted in ``clamped``.
+
+        Parameters
+        ----------
+        command : array (2, 2)
+            Each leg's [knee, hip] command, Nm.
+        """
         fault = Fault.TORQUE if np.any(np.abs(command) > self.limits.torque_fault_nm) else None
         lim = self.current_limit()
         out = np.clip(command, -lim, lim)
@@ -80,13 +96,29 @@ class Guard:
         return out, fault
 
     def account(self, applied: Array) -> None:
-        """Advance the I²t state with the torque that was applied over the period."""
+        """Advance the I²t state with the torque that was applied over the period.
+
+        Parameters
+        ----------
+        applied : array (2, 2)
+            Each actuator's mean applied torque over the period, Nm.
+        """
         if self.limits.thermal:
             c2 = self.limits.continuous_torque_nm**2
             self.heat = np.maximum(self.heat + (np.square(applied) - c2) * self.dt, 0.0)
 
     def check_state(self, q: Array, qd: Array, *, joint_limits: bool = True) -> Fault | None:
-        """SPEED or JOINT_LIMIT for measured (2, 3) angles (ankle from upright) and velocities."""
+        """SPEED or JOINT_LIMIT for measured (2, 3) angles and velocities (the ankle's range counted from upright).
+
+        None when every limit holds.  The speed limit applies to the knee and hip.
+
+        Parameters
+        ----------
+        q, qd : array (2, 3)
+            Measured angles (rad; the ankle's :math:`q_1` is π/2 upright) and velocities (rad/s).
+        joint_limits : bool
+            Also check the joint ranges (the device does so on the standing fixture only).
+        """
         lim = self.limits
         if np.any(np.abs(qd[:, 1:]) > math.radians(lim.speed_limit_deg_per_s)):
             return Fault.SPEED

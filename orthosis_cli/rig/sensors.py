@@ -46,14 +46,26 @@ class Sensors:
         self._min_speed = self._edge_joint / cfg.hall_timeout_s
 
     def angles(self, q: Array) -> Array:
-        """Measured joint angles (any shape)."""
+        """Measured joint angles (any shape): noise added, then quantised to the sensor's resolution.
+
+        Parameters
+        ----------
+        q : array
+            True joint angles, rad.
+        """
         if not self.cfg.enabled:
             return np.array(q, dtype=float)
         noisy = q + self.cfg.angle_noise_rad * self.rng.standard_normal(np.shape(q))
         return np.asarray(np.round(noisy / self._lsb) * self._lsb)
 
     def velocities(self, qd: Array) -> Array:
-        """Hall-edge-timed joint velocities (any shape)."""
+        """Hall-edge-timed joint velocities (any shape).
+
+        Parameters
+        ----------
+        qd : array
+            True joint velocities, rad/s.
+        """
         if not self.cfg.enabled:
             return np.array(qd, dtype=float)
         v = np.asarray(qd, dtype=float)
@@ -66,7 +78,13 @@ class Sensors:
         return np.where(speed >= self._min_speed, np.sign(v) * measured, 0.0)
 
     def imu(self, q1: float, qd1: float, qdd1: float) -> tuple[float, float, float]:
-        """(gyro, f_x, f_y) of the shank IMU."""
+        """(gyro, f_x, f_y) of the shank IMU, rad/s and m/s².
+
+        Parameters
+        ----------
+        q1, qd1, qdd1 : float
+            The left shank's angle from the horizontal (rad), its rate (rad/s) and acceleration (rad/s²).
+        """
         c = self.cfg
         r = c.imu_offset_m if c.enabled else 0.0
         gyro = qd1
@@ -93,20 +111,38 @@ class Instruments:
         self.rng = rng
 
     def moment(self, applied_nm: float) -> float:
-        """The recorded value of one settled bench moment."""
+        """The recorded value of one settled bench moment, Nm.
+
+        Parameters
+        ----------
+        applied_nm : float
+            The moment the foot felt, Nm.
+        """
         if not self.cfg.enabled:
             return applied_nm
         return applied_nm + self.cfg.load_cell_noise_nm * float(self.rng.standard_normal())
 
     def torque(self, u: Array) -> Array:
-        """The recorded [knee, hip] torque of one sample."""
+        """The recorded [knee, hip] torque of one sample, Nm.
+
+        Parameters
+        ----------
+        u : array (2,)
+            The torque applied, Nm.
+        """
         if not self.cfg.enabled:
             return np.array(u, dtype=float)
         return np.asarray(u + np.asarray(self.cfg.torque_noise_nm) * self.rng.standard_normal(2))
 
 
 def tilt(fx: float, fy: float) -> float:
-    """Shank angle from the horizontal from the accelerometer alone (exact at rest)."""
+    """Shank angle from the horizontal from the accelerometer alone (exact at rest), rad.
+
+    Parameters
+    ----------
+    fx, fy : float
+        Specific force along and across the shank, m/s².
+    """
     return math.atan2(fx, fy)
 
 
@@ -130,12 +166,31 @@ class ComplementaryFilter:
         self._last_rate = math.nan
 
     def reset(self, angle: float, bias: float = 0.0) -> None:
+        """Restart the filter from a known angle and gyro bias (the calibration at rest).
+
+        Parameters
+        ----------
+        angle : float
+            The shank angle from the horizontal, rad.
+        bias : float
+            The gyro bias, rad/s, removed from every later reading.
+        """
         self.angle = angle
         self.bias = bias
         self._last_rate = math.nan
 
     def update(self, gyro: float, fx: float, fy: float) -> tuple[float, float]:
-        """New (angle, rate) estimate."""
+        """New (angle, rate) estimate, rad and rad/s; the rate is the bias-corrected gyro.
+
+        Before the first angle is known (no :meth:`reset`) the accelerometer's angle is taken.
+
+        Parameters
+        ----------
+        gyro : float
+            The gyro reading, rad/s.
+        fx, fy : float
+            Specific force along and across the shank, m/s².
+        """
         rate = gyro - self.bias
         acc = tilt(fx, fy)
         if math.isnan(self.angle):

@@ -41,9 +41,19 @@ class PtyAdapterBus(can.BusABC):
         super().__init__(channel=self.pty_path, **kwargs)
 
     def fileno(self) -> int:
+        """The pseudo-terminal's master file descriptor."""
         return self._master
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Put a frame on the serial side as an SLCAN ``t`` line; lost while the channel is closed or nobody reads.
+
+        Parameters
+        ----------
+        msg : can.Message
+            A standard-ID frame.
+        timeout : float, optional
+            Unused; part of python-can's interface.
+        """
         if not self.is_open:
             return  # a closed adapter puts nothing on USB
         line = f"t{msg.arbitration_id:03X}{len(msg.data):d}{bytes(msg.data).hex().upper()}\r".encode()
@@ -104,6 +114,7 @@ class PtyAdapterBus(can.BusABC):
             timeout = 0.0 if timeout is not None else None
 
     def shutdown(self) -> None:
+        """Shut the bus down and close both ends of the pseudo-terminal."""
         super().shutdown()
         for fd in (self._master, self._slave):
             with contextlib.suppress(OSError):

@@ -24,7 +24,18 @@ DEFAULT_BITRATE = 1_000_000
 
 
 def open_bus(transport: Transport, channel: str | None = None, bitrate: int = DEFAULT_BITRATE) -> can.BusABC:
-    """A python-can bus for ``transport``; errors become one-line :class:`RigError`."""
+    """A python-can bus for ``transport``; errors become one-line :class:`RigError`.
+
+    Parameters
+    ----------
+    transport : {"virtual", "slcan", "socketcan"}
+        The kind of bus.
+    channel : str, optional
+        The virtual channel's name (default ``orthosis-rig``), the serial port (required for
+        slcan) or the CAN interface (default ``vcan0``).
+    bitrate : int
+        Bit/s; used by slcan only.
+    """
     try:
         if transport == "virtual":
             return can.Bus(interface="virtual", channel=channel or "orthosis-rig", receive_own_messages=False)
