@@ -60,6 +60,24 @@ class AnkleIdentConfig:
 
 @dataclass(frozen=True)
 class AnkleResult:
+    """The Eq. 8 fit (Table 3) and its diagnostics, as :func:`identify` returns them.
+
+    Attributes
+    ----------
+    params : AnkleParams
+        The estimates with their standard errors and RMS moment error.
+    initial_guess : ndarray
+        The start that led to the best fit, in :data:`NAMES` order.
+    covariance : ndarray
+        :math:`\\hat\\sigma^2 (J^\\top J)^{-1}` (pseudo-inverse), shape (6, 6).
+    residuals : ndarray
+        Fitted minus measured moment, Nm, one per point.
+    condition_number : float
+        Of the Jacobian at the optimum, with unit-norm columns.
+    data : AnkleData
+        The data fitted.
+    """
+
     params: AnkleParams
     initial_guess: Array
     covariance: Array
@@ -69,7 +87,15 @@ class AnkleResult:
 
 
 def model_moment(x: Array, theta: Array) -> Array:
-    """Eq. 8 for a parameter vector in :data:`NAMES` order (no validation: used inside the optimiser)."""
+    """Eq. 8 for a parameter vector in :data:`NAMES` order (no validation: used inside the optimiser), Nm.
+
+    Parameters
+    ----------
+    x : array_like
+        (k_p, k_d, theta_p, theta_d, theta_0, beta) in Nm/rad and rad.
+    theta : ndarray
+        Foot angle, rad, any shape.
+    """
     kp, kd, thp, thd, th0, beta = (float(v) for v in x)
     S = sigmoid(theta - th0, beta)
     return np.asarray((1.0 - S) * kp * (theta - thp) + S * kd * (theta - thd))
@@ -83,6 +109,24 @@ def _line(theta: Array, m: Array) -> tuple[float, float]:
 
 
 def initial_guesses(data: AnkleData, cfg: AnkleIdentConfig) -> list[Array]:
+    """Starting points for the Eq. 8 fit, from straight lines through the outer part of each sweep.
+
+    The lines give k_p, theta_p (negative moments) and k_d, theta_d (positive moments); theta_0 is
+    tried midway between the inner ends of the two outer parts and at the point of smallest |moment|,
+    beta at 1/16, 1/8 and 1/4 of the gap between those ends: six starts, in :data:`NAMES` order.
+
+    Parameters
+    ----------
+    data : AnkleData
+        The moment-angle pairs.
+    cfg : AnkleIdentConfig
+        ``linear_fraction`` picks the outer part; ``min_points_per_side`` is the fewest points it may hold.
+
+    Raises
+    ------
+    DataError
+        If either direction has too few outer points, or a line's slope is not positive.
+    """
     m, th = data.moment, data.angle
     src = data.source
     pos, neg = m > 0, m < 0
@@ -113,7 +157,20 @@ def initial_guesses(data: AnkleData, cfg: AnkleIdentConfig) -> list[Array]:
 
 
 def identify(data: AnkleData, cfg: AnkleIdentConfig = AnkleIdentConfig()) -> AnkleResult:
-    """Fit Eq. 8 to ``data``; see the module docstring."""
+    """Fit Eq. 8 to ``data``; see the module docstring.
+
+    Parameters
+    ----------
+    data : AnkleData
+        The moment-angle pairs of an ankle-load experiment.
+    cfg : AnkleIdentConfig
+        The fit's settings.
+
+    Raises
+    ------
+    DataError
+        If no start can be formed, the fit is too ill-conditioned or an estimate is not physical.
+    """
     th, m = data.angle, data.moment
 
     def resid(x: Array) -> Array:
@@ -166,7 +223,19 @@ def identify(data: AnkleData, cfg: AnkleIdentConfig = AnkleIdentConfig()) -> Ank
 
 
 def write(path: Any, res: AnkleResult, prov: Any, overwrite: bool) -> None:
-    """The ``orthosis/ankle-params`` artefact: /params_yaml plus the fit's diagnostics."""
+    """The ``orthosis/ankle-params`` artefact: /params_yaml plus the fit's diagnostics.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    res : AnkleResult
+        The result of :func:`identify`.
+    prov : Provenance
+        Its provenance header.
+    overwrite : bool
+        Replace an existing file.
+    """
 
     x = np.array([getattr(res.params, n) for n in NAMES])
     curve_th = np.linspace(res.data.angle.min(), res.data.angle.max(), 400)
@@ -187,6 +256,13 @@ def write(path: Any, res: AnkleResult, prov: Any, overwrite: bool) -> None:
 
 
 def summary(res: AnkleResult) -> dict[str, Any]:
+    """The fit's headline numbers for the command's summary: estimates, standard errors, RMS, conditioning.
+
+    Parameters
+    ----------
+    res : AnkleResult
+        The result of :func:`identify`.
+    """
     p = res.params
     return {
         "params": {n: getattr(p, n) for n in NAMES},

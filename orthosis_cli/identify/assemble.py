@@ -2,7 +2,7 @@ r"""Eq. 11: the triple-pendulum model from the shank, thigh-torso and ankle para
 
 .. math::
 
-    \Phi_n = \begin{bmatrix}\Phi_{sn}\\ \Phi_{tta}\end{bmatrix}
+    \Phi_n = \begin{bmatrix}\Phi_{sn}\\ \Phi_{ttn}\end{bmatrix}
       + \begin{bmatrix}(m_2+m_3)L_1\\ (m_2+m_3)L_1^2\\ 0_{4\times1}\end{bmatrix}
 
 The measured thigh-torso mass :math:`m_2 + m_3` and the shank length
@@ -18,6 +18,28 @@ from orthosis_cli.model.params import Friction, Inertial, ModelParams, StandardE
 
 
 def assemble(shank: ShankParams, thigh_torso: ThighTorsoParams, ankle: AnkleParams, cfg: AssembleConfig) -> Model:
+    """The model of Table 6 by Eq. 11, with the identified foot (Eq. 8) attached.
+
+    The friction terms are taken over as identified.  Standard errors are carried when any set has
+    them; a set without them contributes zeros.  The identified damping threshold of the shank is not
+    carried: the model's is ``cfg.assumptions.ankle_damping_threshold_rad``.
+
+    Parameters
+    ----------
+    shank : ShankParams
+        Table 4: Phi_sn and the ankle damping Phi_sa (Eq. 9).
+    thigh_torso : ThighTorsoParams
+        Table 5: Phi_ttn and the knee and hip friction and bias Phi_tta (Eq. 10).
+    ankle : AnkleParams
+        Table 3: the foot's stiffness (Eq. 8).
+    cfg : AssembleConfig
+        The link lengths and assumptions; the thigh-torso mass m_2 + m_3 and L_1 enter Eq. 11.
+
+    Raises
+    ------
+    ModelError
+        If the mass matrix at upright is not positive definite, or Eq. 8 has no stiff zero-moment angle.
+    """
     m23 = cfg.assumptions.thigh_torso_mass_kg
     L1 = cfg.links.shank_length_m
     inertial = Inertial(

@@ -62,6 +62,8 @@ class ShankTrial:
 
 @dataclass(frozen=True)
 class ShankData:
+    """The release trials of a shank-release dataset and the file they came from."""
+
     trials: tuple[ShankTrial, ...]
     source: str
 
@@ -80,6 +82,17 @@ class ThighTorsoData:
 
 
 def check_finite(src: str, name: str, a: Array) -> None:
+    """Reject NaN and inf, naming how many there are and where the first is.
+
+    Parameters
+    ----------
+    src : str
+        The file the data came from; it starts the error message.
+    name : str
+        What is checked, for the error message.
+    a : ndarray
+        The values, any shape.
+    """
     bad = ~np.isfinite(a)
     if bad.any():
         idx = int(np.flatnonzero(bad.reshape(-1))[0])
@@ -88,6 +101,17 @@ def check_finite(src: str, name: str, a: Array) -> None:
 
 
 def check_time(src: str, name: str, t: Array) -> None:
+    """Reject a time vector that is not strictly increasing, naming the first offending sample.
+
+    Parameters
+    ----------
+    src : str
+        The file the data came from; it starts the error message.
+    name : str
+        What is checked, for the error message.
+    t : ndarray
+        Sample times, s, shape (N,).
+    """
     d = np.diff(t)
     if (d <= 0).any():
         i = int(np.flatnonzero(d <= 0)[0])
@@ -97,12 +121,39 @@ def check_time(src: str, name: str, t: Array) -> None:
 
 
 def check_count(src: str, name: str, n: int, minimum: int, why: str) -> None:
+    """Reject fewer than ``minimum`` samples.
+
+    Parameters
+    ----------
+    src : str
+        The file the data came from; it starts the error message.
+    name : str
+        What is checked, for the error message.
+    n : int
+        The number of samples there are.
+    minimum : int
+        The number needed.
+    why : str
+        What they are needed for; it ends the message (e.g. ``"for the smoothing spline"``).
+    """
     if n < minimum:
         raise DataError(f"{src}: {name} has {n} samples, at least {minimum} are needed {why}")
 
 
 def check_radians(src: str, name: str, a: Array, max_span_rad: float) -> None:
-    """Reject angles that look like degrees: any |angle| > 2 pi, or a span wider than the experiment allows."""
+    """Reject angles that look like degrees: any |angle| > 2 pi, or a span wider than the experiment allows.
+
+    Parameters
+    ----------
+    src : str
+        The file the data came from; it starts the error message.
+    name : str
+        What is checked, for the error message.
+    a : ndarray
+        The angles, rad, any shape.
+    max_span_rad : float
+        The widest span (max - min) the experiment can produce, rad.
+    """
     peak = float(np.max(np.abs(a))) if a.size else 0.0
     span = float(np.ptp(a)) if a.size else 0.0
     if peak > 2 * math.pi:
@@ -174,7 +225,19 @@ def _h5_array(path: Path, fh: Any, name: str) -> Array:
 
 
 def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points: int = 8) -> AnkleData:
-    """Read and check an ankle-load dataset (Sect. 2.3)."""
+    """Read and check an ankle-load dataset (Sect. 2.3).
+
+    Without a ``direction`` column (or dataset), the sign of each moment is taken as the sweep direction.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``ankle-load`` dataset.
+    max_angle_span_rad : float
+        ``angle_rad`` spanning more than this is taken for degrees, rad.
+    min_points : int
+        The fewest moment-angle pairs accepted.
+    """
     p = Path(path)
     src = str(p)
     if _is_csv(p):
@@ -199,7 +262,21 @@ def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points:
 
 
 def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples: int = 20) -> ShankData:
-    """Read and check a shank-release dataset (Sect. 2.4): one or more trials."""
+    """Read and check a shank-release dataset (Sect. 2.4): one or more trials.
+
+    In a CSV the ``trial`` column groups the rows into trials; in HDF5 each subgroup of ``/trials`` is one.
+    Without a release time, a trial's first sample is taken as the release.  Without a direction (always
+    so for CSV), it is +1 when the first angle after the release lies above the trial's median angle, else -1.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``shank-release`` dataset.
+    max_angle_span_rad : float
+        A trial's ``angle_rad`` spanning more than this is taken for degrees, rad.
+    min_samples : int
+        The fewest samples accepted per trial.
+    """
     p = Path(path)
     src = str(p)
     raw: list[tuple[str, Array, Array, float | None, int]] = []
@@ -253,7 +330,18 @@ def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples
 
 
 def read_thigh_torso(path: str | Path, *, max_angle_span_rad: float = math.pi, min_samples: int = 20) -> ThighTorsoData:
-    """Read and check a thigh-torso-excitation dataset (Sect. 2.5)."""
+    """Read and check a thigh-torso-excitation dataset (Sect. 2.5).
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``thigh-torso-excitation``
+        dataset (``/t_s`` (N,), ``/q_rad`` (N, 2), ``/u_nm`` (N, 2)).
+    max_angle_span_rad : float
+        A thigh or hip angle spanning more than this is taken for degrees, rad.
+    min_samples : int
+        The fewest samples accepted.
+    """
     p = Path(path)
     src = str(p)
     if _is_csv(p):

@@ -47,6 +47,7 @@ class AnkleParams(AnkleStiffness):
         _check_se(self)
 
     def stiffness(self) -> AnkleStiffness:
+        """The Eq. 8 parameters alone, without the fit's statistics: what a model takes."""
         return AnkleStiffness(*(getattr(self, f.name) for f in dataclasses.fields(AnkleStiffness)))
 
 
@@ -112,7 +113,16 @@ PARAM_KINDS: dict[type, str] = {
 
 
 def read_params(cls: type[T], path: str | Path) -> T:
-    """Read a parameter set from an identify artefact (HDF5) or a hand-written YAML."""
+    """Read a parameter set from an identify artefact (HDF5) or a hand-written YAML.
+
+    Parameters
+    ----------
+    cls : type
+        :class:`AnkleParams`, :class:`ShankParams` or :class:`ThighTorsoParams`; it fixes the
+        artefact kind expected (:data:`PARAM_KINDS`).
+    path : str or Path
+        The artefact; its kind is checked and its body type-checked like any config.
+    """
 
     p = Path(path)
     data = artefacts.read_body(p, PARAM_KINDS[cls], "params_yaml")
@@ -120,17 +130,35 @@ def read_params(cls: type[T], path: str | Path) -> T:
 
 
 def read_ankle_params(path: str | Path) -> AnkleParams:
-    """:func:`read_params` of Table 3's parameters (kind ``orthosis/ankle-params``)."""
+    """:func:`read_params` of Table 3's parameters (kind ``orthosis/ankle-params``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact (HDF5) or hand-written YAML.
+    """
     return read_params(AnkleParams, path)
 
 
 def read_shank_params(path: str | Path) -> ShankParams:
-    """:func:`read_params` of Table 4's parameters (kind ``orthosis/shank-params``)."""
+    """:func:`read_params` of Table 4's parameters (kind ``orthosis/shank-params``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact (HDF5) or hand-written YAML.
+    """
     return read_params(ShankParams, path)
 
 
 def read_thigh_torso_params(path: str | Path) -> ThighTorsoParams:
-    """:func:`read_params` of Table 5's parameters (kind ``orthosis/thigh-torso-params``)."""
+    """:func:`read_params` of Table 5's parameters (kind ``orthosis/thigh-torso-params``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The artefact (HDF5) or hand-written YAML.
+    """
     return read_params(ThighTorsoParams, path)
 
 

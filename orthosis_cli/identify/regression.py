@@ -28,7 +28,15 @@ T = TypeVar("T")
 
 
 def physical(build: Callable[[], T], source: str) -> T:
-    """Build a parameter set; an unphysical estimate (negative inertia...) becomes a DataError naming the data."""
+    """Build a parameter set; an unphysical estimate (negative inertia...) becomes a DataError naming the data.
+
+    Parameters
+    ----------
+    build : callable
+        Takes no arguments and constructs the parameter set; its validation raises ``FieldError``.
+    source : str
+        The data file, named in the error.
+    """
 
     try:
         return build()
@@ -40,6 +48,24 @@ def physical(build: Callable[[], T], source: str) -> T:
 
 @dataclass(frozen=True)
 class Fit:
+    """A least-squares fit of :math:`u = Y\\Phi`, with its statistics.
+
+    Attributes
+    ----------
+    phi : ndarray
+        The estimate :math:`\\hat\\Phi`, shape (k,).
+    standard_errors : ndarray
+        One-sigma standard errors of ``phi``, shape (k,).
+    covariance : ndarray
+        :math:`\\hat\\sigma^2 (Y^\\top Y)^{-1}`, shape (k, k).
+    residuals : ndarray
+        :math:`u - Y\\hat\\Phi`, shape (n,).
+    rms : float
+        RMS of the residuals, in the units of u.
+    condition_number, condition_number_scaled : float
+        Condition numbers of Y as it stands and with unit-norm columns.
+    """
+
     phi: Array
     standard_errors: Array
     covariance: Array
@@ -50,6 +76,19 @@ class Fit:
 
 
 def condition_numbers(Y: Array) -> tuple[float, float]:
+    """Condition numbers of Y as it stands and with unit-norm columns (see the module docstring).
+
+    Parameters
+    ----------
+    Y : ndarray
+        A regressor or Jacobian, shape (n, k).
+
+    Returns
+    -------
+    raw, scaled : float
+        Ratios of the largest to the smallest singular value; inf when the smallest is zero, and
+        ``scaled`` is inf as well when a column of Y is zero.
+    """
     s = np.linalg.svd(Y, compute_uv=False)
     raw = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
     norms = np.linalg.norm(Y, axis=0)
@@ -82,7 +121,26 @@ def _weak_terms_hint(Y: Array, names: list[str], max_condition: float) -> str:
 
 
 def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_condition: float) -> Fit:
-    """Solve u = Y Phi; refuse a regressor whose scaled condition number exceeds ``max_condition``."""
+    """Solve u = Y Phi; refuse a regressor whose scaled condition number exceeds ``max_condition``.
+
+    Parameters
+    ----------
+    Y : ndarray
+        The regressor, shape (n, k), with n > k.
+    u : ndarray
+        The measured torques, shape (n,).
+    names : list of str
+        The k parameter names, for the error message.
+    source : str
+        The data file, named in the error.
+    max_condition : float
+        The largest condition number of Y with unit-norm columns accepted.
+
+    Raises
+    ------
+    DataError
+        If n <= k, or if Y is too ill-conditioned; the message names the least determined parameters.
+    """
     n, k = Y.shape
     if n <= k:
         raise DataError(f"{source}: {n} equations for {k} unknowns; more samples are needed")

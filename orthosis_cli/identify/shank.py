@@ -86,6 +86,36 @@ class ShankIdentConfig:
 
 @dataclass(frozen=True)
 class ShankResult:
+    """The Eq. 9 fit (Table 4), the q_r search and the smoothed signals, as :func:`identify` returns them.
+
+    The signal arrays hold every kept sample of every trial, concatenated, shape (N,).
+
+    Attributes
+    ----------
+    params : ShankParams
+        The estimates with their standard errors, RMS error and the chosen threshold.
+    fit : Fit
+        The least-squares fit at the chosen threshold (without the m1 x1 column when it is held).
+    threshold_rad : float
+        The chosen :math:`q_r - \\pi/2`, rad.
+    search_thresholds, search_rms : ndarray
+        The candidate thresholds (rad) and the RMS error at each (Nm; inf where the fit failed).
+    t : ndarray
+        Sample times, s.
+    trial : ndarray
+        Index of the trial each sample belongs to, in the order of ``ShankData.trials``.
+    q1, qd1, qdd1 : ndarray
+        The smoothed shank angle (rad), velocity (rad/s) and acceleration (rad/s^2).
+    u1 : ndarray
+        The foot's torque on the shank, :math:`-M_a(\\theta)`, Nm.
+    u1_fit : ndarray
+        The identified model's u_1, Nm.
+    theta_star : float
+        The zero-moment angle of the ankle model, rad.
+    held_mass_moment : bool
+        Whether m1 x1 was held at the configured value rather than estimated.
+    """
+
     params: ShankParams
     fit: Fit
     threshold_rad: float
@@ -131,13 +161,39 @@ def _prepare(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig) -> dict
 
 
 def regressor(q1: Array, qd1: Array, qdd1: Array, threshold_rad: float, g: float) -> Array:
-    """Eq. 9's [Y_sn, Y_sa] with q_r = pi/2 + threshold_rad, shape (N, 4)."""
+    """Eq. 9's [Y_sn, Y_sa] with q_r = pi/2 + threshold_rad, shape (N, 4).
+
+    Parameters
+    ----------
+    q1, qd1, qdd1 : ndarray
+        Shank angle (rad), velocity (rad/s) and acceleration (rad/s^2), shape (N,).
+    threshold_rad : float
+        :math:`q_r - \\pi/2`, rad: d_ap acts below q_r, d_ad at and above it.
+    g : float
+        Gravitational acceleration, m/s^2.
+    """
     below = q1 < math.pi / 2 + threshold_rad
     return np.stack([g * np.cos(q1), qdd1, below * qd1, ~below * qd1], axis=-1)
 
 
 def identify(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig = ShankIdentConfig()) -> ShankResult:
-    """Splines, Eq. 9 regressor with the ankle moment as input, q_r search, least squares."""
+    """Splines, Eq. 9 regressor with the ankle moment as input, q_r search, least squares.
+
+    Parameters
+    ----------
+    data : ShankData
+        The release trials.
+    ankle : AnkleParams
+        The identified foot (Eq. 8): it gives the input u_1 and the zero-moment angle.
+    cfg : ShankIdentConfig
+        The smoothing, trimming, threshold and conditioning settings.
+
+    Raises
+    ------
+    DataError
+        If a trial is too short after trimming, the regressor is too ill-conditioned at every threshold,
+        or an estimate is not physical.
+    """
     d = _prepare(data, ankle, cfg)
     q1, qd1, qdd1, u1 = d["q1"], d["qd1"], d["qdd1"], d["u1"]
     g = cfg.gravity_m_per_s2
@@ -206,7 +262,21 @@ def _rms_or_inf(solve: Any, thr: float) -> float:
 
 
 def write(path: Any, res: ShankResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
+    """The ``orthosis/shank-params`` artefact: /params_yaml plus the fit's diagnostics, the q_r search and signals.
 
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    res : ShankResult
+        The result of :func:`identify`.
+    prov : Provenance
+        Its provenance header.
+    overwrite : bool
+        Replace an existing file.
+    smoothing_p : float
+        The csaps smoothing parameter used, recorded as an attribute.
+    """
     comp: dict[str, Any] = {"compression": "gzip", "shuffle": True}
     with artefacts.write_h5(path, prov, overwrite) as fh:
         fh["params_yaml"] = dump_yaml(res.params)
@@ -234,6 +304,13 @@ def write(path: Any, res: ShankResult, prov: Any, overwrite: bool, smoothing_p: 
 
 
 def summary(res: ShankResult) -> dict[str, Any]:
+    """The fit's headline numbers for the command's summary: estimates, standard errors, q_r, RMS, conditioning.
+
+    Parameters
+    ----------
+    res : ShankResult
+        The result of :func:`identify`.
+    """
     p = res.params
     return {
         "params": {n: getattr(p, n) for n in NAMES},

@@ -36,7 +36,13 @@ Array = NDArray[Any]
 
 
 def csaps_lambda(p: float) -> float:
-    """SciPy's :math:`\\lambda` for MATLAB's smoothing parameter p (0 < p <= 1)."""
+    """SciPy's :math:`\\lambda` for MATLAB's smoothing parameter p (0 < p <= 1).
+
+    Parameters
+    ----------
+    p : float
+        The csaps smoothing parameter, in (0, 1]; anything else raises ``ValueError``.
+    """
     if not (0.0 < p <= 1.0) or not math.isfinite(p):
         raise ValueError(f"smoothing parameter p must lie in (0, 1], got {p}")
     # 1 - p is computed exactly for p close to 1 only if p was given as such; keep the formula
@@ -44,7 +50,15 @@ def csaps_lambda(p: float) -> float:
 
 
 def cutoff_hz(p: float, dt: float) -> float:
-    """Frequency where the spline's gain on a uniform grid of step ``dt`` falls to 1/2."""
+    """Frequency (Hz) where the spline's gain on a uniform grid of step ``dt`` falls to 1/2; inf for p = 1.
+
+    Parameters
+    ----------
+    p : float
+        The csaps smoothing parameter, in (0, 1].
+    dt : float
+        The sample step, s.
+    """
     lam = csaps_lambda(p)
     if lam == 0.0:
         return math.inf
@@ -52,7 +66,21 @@ def cutoff_hz(p: float, dt: float) -> float:
 
 
 class SmoothingSpline:
-    """A csaps-style smoothing spline of y(t) with its first and second derivatives."""
+    """A csaps-style smoothing spline of y(t) with its first and second derivatives.
+
+    Calling it as ``spline(t, nu)`` evaluates the ``nu``-th derivative at ``t``.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, shape (N,), strictly increasing.
+    y : array_like
+        The samples, shape (N,).
+    p : float
+        The csaps smoothing parameter, in (0, 1]; p = 1 gives the natural cubic interpolant.
+    weights : array_like, optional
+        Weights :math:`w_i` of the squared errors, shape (N,); unit weights when omitted, unused when p = 1.
+    """
 
     def __init__(self, t: ArrayLike, y: ArrayLike, p: float, weights: ArrayLike | None = None) -> None:
         x = np.asarray(t, dtype=float)
@@ -71,5 +99,11 @@ class SmoothingSpline:
         return np.asarray(self._spline(np.asarray(t, dtype=float), nu))
 
     def derivatives(self, t: ArrayLike) -> tuple[Array, Array, Array]:
-        """(f, f', f'') at t."""
+        """(f, f', f'') at t.
+
+        Parameters
+        ----------
+        t : array_like
+            Where to evaluate them, s, any shape.
+        """
         return self(t, 0), self(t, 1), self(t, 2)

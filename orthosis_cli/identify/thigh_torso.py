@@ -83,6 +83,29 @@ class ThighTorsoIdentConfig:
 
 @dataclass(frozen=True)
 class ThighTorsoResult:
+    """The Eq. 10 fit (Table 5) and the smoothed signals, as :func:`identify` returns them.
+
+    The signals are the samples kept after trimming ``edge_trim_s`` at each end; angles are
+    [thigh, hip], torques [knee, hip].
+
+    Attributes
+    ----------
+    params : ThighTorsoParams
+        The estimates with their standard errors and the RMS errors at knee and hip.
+    fit : Fit
+        The least-squares fit, knee and hip equations interleaved.
+    t : ndarray
+        Sample times, s, shape (N,).
+    q, qd, qdd : ndarray
+        The smoothed angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (N, 2).
+    u : ndarray
+        The measured torques, Nm, shape (N, 2).
+    u_fit : ndarray
+        The identified model's torques, Nm, shape (N, 2).
+    condition_number, condition_number_scaled : float
+        Condition numbers of the regressor as it stands and with unit-norm columns.
+    """
+
     params: ThighTorsoParams
     fit: Fit
     t: Array
@@ -96,7 +119,20 @@ class ThighTorsoResult:
 
 
 def regressor(q: Array, qd: Array, qdd: Array, L2: float, g: float, sign_width: float) -> Array:
-    """Eq. 10's [Y_ttn, Y_tta], shape (N, 2, 10)."""
+    """Eq. 10's [Y_ttn, Y_tta], shape (N, 2, 10).
+
+    Parameters
+    ----------
+    q, qd, qdd : ndarray
+        Thigh (from the horizontal) and hip angles (rad), velocities (rad/s) and accelerations
+        (rad/s^2), shape (N, 2).
+    L2 : float
+        The thigh length L_2, m.
+    g : float
+        Gravitational acceleration, m/s^2.
+    sign_width : float
+        The width w of the sgn approximation :math:`2S_w - 1`, rad/s.
+    """
     q1, q2 = q[:, 0], q[:, 1]
     d1, d2 = qd[:, 0], qd[:, 1]
     a1, a2 = qdd[:, 0], qdd[:, 1]
@@ -115,7 +151,21 @@ def regressor(q: Array, qd: Array, qdd: Array, L2: float, g: float, sign_width: 
 
 
 def identify(data: ThighTorsoData, cfg: ThighTorsoIdentConfig = ThighTorsoIdentConfig()) -> ThighTorsoResult:
-    """Splines, Eq. 10 regressor, least squares; see the module docstring."""
+    """Splines, Eq. 10 regressor, least squares; see the module docstring.
+
+    Parameters
+    ----------
+    data : ThighTorsoData
+        The excitation record.
+    cfg : ThighTorsoIdentConfig
+        The smoothing, trimming, geometry and conditioning settings.
+
+    Raises
+    ------
+    DataError
+        If too few samples remain after trimming, the regressor is too ill-conditioned, or an estimate
+        is not physical.
+    """
     t = data.t
     keep = (t >= t[0] + cfg.edge_trim_s) & (t <= t[-1] - cfg.edge_trim_s)
     if int(keep.sum()) < cfg.min_samples:
@@ -160,7 +210,21 @@ def identify(data: ThighTorsoData, cfg: ThighTorsoIdentConfig = ThighTorsoIdentC
 
 
 def write(path: Any, res: ThighTorsoResult, prov: Any, overwrite: bool, smoothing_p: float) -> None:
+    """The ``orthosis/thigh-torso-params`` artefact: /params_yaml plus the fit's diagnostics and signals.
 
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    res : ThighTorsoResult
+        The result of :func:`identify`.
+    prov : Provenance
+        Its provenance header.
+    overwrite : bool
+        Replace an existing file.
+    smoothing_p : float
+        The csaps smoothing parameter used, recorded as an attribute.
+    """
     with artefacts.write_h5(path, prov, overwrite) as fh:
         fh["params_yaml"] = dump_yaml(res.params)
         fh.attrs["rms_nm"] = np.asarray(res.params.rms_nm)
@@ -179,6 +243,13 @@ def write(path: Any, res: ThighTorsoResult, prov: Any, overwrite: bool, smoothin
 
 
 def summary(res: ThighTorsoResult) -> dict[str, Any]:
+    """The fit's headline numbers for the command's summary: estimates, standard errors, RMS, conditioning.
+
+    Parameters
+    ----------
+    res : ThighTorsoResult
+        The result of :func:`identify`.
+    """
     p = res.params
     return {
         "params": {n: getattr(p, n) for n in NAMES},

@@ -31,25 +31,57 @@ Array = NDArray[Any]
 
 
 def sigmoid(x: ArrayLike, width: float) -> Array:
-    """:math:`S_w(x) = 1 / (1 + e^{-x/w})`, overflow-safe."""
+    """The logistic switch :math:`S_w(x) = 1 / (1 + e^{-x/w})`, overflow-safe.
+
+    Parameters
+    ----------
+    x : array_like
+        Where to evaluate it, any shape.
+    width : float
+        The transition width :math:`w > 0`, in the units of ``x``.
+    """
     z = as_array(x) / width
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
 
 def smooth_sign(x: ArrayLike, width: float) -> Array:
-    """The paper's sgn approximation :math:`2 S_w(x) - 1` (equal to tanh(x / 2w))."""
+    """The paper's sgn approximation :math:`2 S_w(x) - 1` (equal to tanh(x / 2w)).
+
+    Parameters
+    ----------
+    x : array_like
+        Where to evaluate it (a joint velocity, rad/s, in Eq. 10 and 12), any shape.
+    width : float
+        The smoothing width :math:`w > 0`, in the units of ``x``.
+    """
     return np.tanh(0.5 * as_array(x) / width)
 
 
 def moment(p: AnkleStiffness, theta: ArrayLike) -> Array:
-    """:math:`M_a(\\theta)` of Eq. 8 (theta_p in the plantarflexion term), Nm."""
+    """:math:`M_a(\\theta)` of Eq. 8 (theta_p in the plantarflexion term), Nm.
+
+    Parameters
+    ----------
+    p : AnkleStiffness
+        The foot's parameters (Table 3).
+    theta : array_like
+        Foot angle :math:`\\theta`, rad, any shape.
+    """
     th = as_array(theta)
     S = sigmoid(th - p.theta_0_rad, p.beta_rad)
     return (1.0 - S) * p.k_p_nm_per_rad * (th - p.theta_p_rad) + S * p.k_d_nm_per_rad * (th - p.theta_d_rad)
 
 
 def stiffness(p: AnkleStiffness, theta: ArrayLike) -> Array:
-    """:math:`dM_a/d\\theta`, Nm/rad."""
+    """The foot's tangent stiffness :math:`dM_a/d\\theta` of Eq. 8, Nm/rad.
+
+    Parameters
+    ----------
+    p : AnkleStiffness
+        The foot's parameters (Table 3).
+    theta : array_like
+        Foot angle :math:`\\theta`, rad, any shape.
+    """
     th = as_array(theta)
     S = sigmoid(th - p.theta_0_rad, p.beta_rad)
     dS = S * (1.0 - S) / p.beta_rad
@@ -58,7 +90,21 @@ def stiffness(p: AnkleStiffness, theta: ArrayLike) -> Array:
 
 
 def zero_moment_angle(p: AnkleStiffness) -> float:
-    """The angle :math:`\\theta^*` with :math:`M_a(\\theta^*) = 0` (upright stance)."""
+    """The angle :math:`\\theta^*` with :math:`M_a(\\theta^*) = 0` (upright stance), rad.
+
+    It is the first sign change of Eq. 8 from 0.5 rad below the smallest of theta_p,
+    theta_d and theta_0 to 0.5 rad above the largest.
+
+    Parameters
+    ----------
+    p : AnkleStiffness
+        The foot's parameters (Table 3).
+
+    Raises
+    ------
+    ModelError
+        If Eq. 8 changes sign nowhere on that grid.
+    """
     lo = min(p.theta_p_rad, p.theta_d_rad, p.theta_0_rad) - 0.5
     hi = max(p.theta_p_rad, p.theta_d_rad, p.theta_0_rad) + 0.5
     grid = np.linspace(lo, hi, 2001)
@@ -82,13 +128,31 @@ class Ankle:
             raise ModelError("ankle_stiffness: the foot is not stiff at its zero-moment angle")
 
     def angle(self, q1: ArrayLike) -> Array:
-        """Foot angle theta of Eq. 8 for ankle joint angle q_1."""
+        """Foot angle theta of Eq. 8 (rad) for ankle joint angle q_1: :math:`q_1 - \\pi/2 + \\theta^*`.
+
+        Parameters
+        ----------
+        q1 : array_like
+            Ankle joint angle, rad (pi/2 upright), any shape.
+        """
         return as_array(q1) - math.pi / 2 + self.theta_star
 
     def torque(self, q1: ArrayLike) -> Array:
-        """Torque the foot puts on the shank, :math:`u_1 = -M_a(\\theta)`, Nm."""
+        """Torque the foot puts on the shank, :math:`u_1 = -M_a(\\theta)`, Nm.
+
+        Parameters
+        ----------
+        q1 : array_like
+            Ankle joint angle, rad (pi/2 upright), any shape.
+        """
         return -moment(self.params, self.angle(q1))
 
     def torque_slope(self, q1: ArrayLike) -> Array:
-        """:math:`du_1/dq_1`, Nm/rad (negative: the foot is restoring)."""
+        """:math:`du_1/dq_1`, Nm/rad (negative: the foot is restoring).
+
+        Parameters
+        ----------
+        q1 : array_like
+            Ankle joint angle, rad (pi/2 upright), any shape.
+        """
         return -stiffness(self.params, self.angle(q1))

@@ -38,7 +38,20 @@ class FrictionTerms:
 
 
 def ankle_damping_coefficient(fr: Friction, asm: Assumptions, q1: ArrayLike, *, smooth: bool = True) -> Array:
-    """Ankle damping at ankle angle q_1: d_ap below q_r, d_ad above (blended when ``smooth``)."""
+    """Ankle damping at ankle angle q_1: d_ap below q_r, d_ad above (blended when ``smooth``), Nm s/rad.
+
+    Parameters
+    ----------
+    fr : Friction
+        Supplies d_ap and d_ad (Phi_7, Phi_8 of Table 6).
+    asm : Assumptions
+        Supplies the threshold :math:`q_r - \\pi/2` and the width of the smooth switch.
+    q1 : array_like
+        Ankle joint angle, rad (pi/2 upright), any shape.
+    smooth : bool
+        Blend the two coefficients with a sigmoid of width ``ankle_damping_switch_width_rad``;
+        otherwise switch abruptly (d_ap at q_r itself).
+    """
     x = as_array(q1) - (math.pi / 2 + asm.ankle_damping_threshold_rad)
     s = sigmoid(x, asm.ankle_damping_switch_width_rad) if smooth else (x > 0).astype(float)
     return (1.0 - s) * fr.ankle_plantar_damping_nm_s_per_rad + s * fr.ankle_dorsi_damping_nm_s_per_rad
@@ -57,6 +70,19 @@ def torque(
 
     ``smooth`` uses the paper's :math:`2S_w - 1` for sgn (and a sigmoid for the
     ankle switch); otherwise the exact discontinuous forms are used.
+
+    Parameters
+    ----------
+    fr : Friction
+        The non-nominal parameters Phi_7..Phi_14 (Table 6).
+    asm : Assumptions
+        The ankle damping threshold and the smoothing widths.
+    q, qd : array_like
+        Joint angles (rad) and velocities (rad/s), shape (..., 3); they broadcast together.
+    terms : FrictionTerms
+        Which terms are included; the others contribute zero.
+    smooth : bool
+        Use the smooth approximations rather than the discontinuous forms.
     """
     qa = as_array(q)
     v = as_array(qd)

@@ -63,9 +63,11 @@ class Model:
 
     @property
     def g(self) -> float:
+        """Gravitational acceleration, m/s^2."""
         return self.geometry.g
 
     def to_yaml(self) -> str:
+        """The parameters as canonical YAML: the body of a model artefact, without its provenance header."""
         return dump_yaml(self.params)
 
     def digest(self) -> str:
@@ -74,23 +76,67 @@ class Model:
 
     # -- nominal dynamics (Eq. 1) --------------------------------------------
     def mass_matrix(self, q: ArrayLike) -> Array:
+        """Joint-space mass matrix :math:`M(q)` of Eq. 1, shape (..., 3, 3).
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+        """
         return _pend.mass_matrix(self.geometry, q)
 
     def coriolis(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """Centrifugal and Coriolis torques :math:`h(q, \\dot q)` of Eq. 1, Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         return _pend.coriolis(self.geometry, q, qd)
 
     def gravity(self, q: ArrayLike) -> Array:
+        """Gravity torques :math:`G(q)` of Eq. 1, Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+        """
         return _pend.gravity(self.geometry, q)
 
     def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Nominal regressor :math:`Y_n` of Eq. 1 (:math:`u = Y_n \\Phi_n`), shape (..., 3, 6).
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like
+            Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+        """
         return _pend.regressor(self.geometry, q, qd, qdd)
 
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Nominal joint torques :math:`u = Y_n \\Phi_n` (Eq. 1), Nm."""
+        """Nominal joint torques :math:`u = Y_n \\Phi_n` (Eq. 1), Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like
+            Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+        """
         return np.asarray(self.regressor(q, qd, qdd) @ self.phi)
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, u: ArrayLike) -> Array:
-        """Nominal rigid-body accelerations for joint torques u = [u1, u2, u3]."""
+        """Nominal rigid-body accelerations (rad/s^2, shape (..., 3)) for joint torques u = [u1, u2, u3].
+
+        Only Eq. 1: the foot and the non-nominal terms are not added (see :class:`~orthosis_cli.model.plant.Plant`).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        u : array_like
+            Joint torques [u_1, u_2, u_3], Nm, shape (..., 3).
+        """
         rhs = as_array(u) - self.coriolis(q, qd) - self.gravity(q)
         return _pend.solve3(self.mass_matrix(q), rhs)
 
@@ -109,32 +155,77 @@ class Model:
     def nonnominal_torque(
         self, q: ArrayLike, qd: ArrayLike, terms: FrictionTerms = FrictionTerms(), *, smooth: bool = True
     ) -> Array:
+        """Non-nominal torques :math:`Y_{sa}\\Phi_{sa} + Y_{tta}\\Phi_{tta}` of Eq. 12, Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        terms : FrictionTerms
+            Which terms are included; the others contribute zero.
+        smooth : bool
+            Use the smooth approximations of sgn and of the ankle switch rather than the discontinuous forms.
+        """
         return _friction.torque(self.params.friction, self.params.assumptions, q, qd, terms, smooth=smooth)
 
     # -- the foot -------------------------------------------------------------
     def ankle_torque(self, q1: ArrayLike) -> Array:
-        """Torque of the prosthetic foot on the shank, u_1 = -M_a (Nm)."""
+        """Torque of the prosthetic foot on the shank, u_1 = -M_a (Nm).
+
+        Parameters
+        ----------
+        q1 : array_like
+            Ankle joint angle, rad (pi/2 upright), any shape.
+        """
         return self.ankle.torque(q1)
 
     # -- momentum (Eq. 13-14) and balance (Eq. 21) ------------------------------
     def momentum(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array, Array]:
-        """(L, L', L'') about the ankle."""
+        """Angular momentum L about the ankle, the gravity moment L' and its rate L'' (Eq. 13-14).
+
+        See :func:`orthosis_cli.model.pendulum.momentum`.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         return _pend.momentum(self.geometry, q, qd)
 
     def momentum_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        """Exact :math:`dL/dt` about the ankle from kinematics, Nm, shape (...).
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like
+            Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+        """
         return _pend.momentum_rate(self.geometry, q, qd, qdd)
 
     @property
     def pendulum_mass(self) -> float:
+        """Mass of the pendulum, shank plus thigh-torso (from the assumptions), kg."""
         a = self.params.assumptions
         return a.shank_mass_kg + a.thigh_torso_mass_kg
 
     def com_x(self, q: ArrayLike) -> Array:
-        """Horizontal CoM relative to the ankle (Eq. 21), m."""
+        """Horizontal CoM relative to the ankle (Eq. 21), m.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+        """
         return _pend.weighted_com(self.geometry, q)[..., 0] / self.pendulum_mass
 
     def balance_residual(self, q: ArrayLike) -> Array:
-        """c1 Phi1 + c12 Phi3 + c123 Phi5 (zero when balanced, Eq. 21), kg m."""
+        """c1 Phi1 + c12 Phi3 + c123 Phi5 (zero when balanced, Eq. 21), kg m.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+        """
         return _pend.weighted_com(self.geometry, q)[..., 0]
 
     def balanced_ankle_or_nan(self, knee: ArrayLike, hip: ArrayLike) -> Array:
@@ -144,6 +235,11 @@ class Model:
         half-turn apart; the one with the CoM above the ankle is kept.  It is
         admissible when it lies within ``assumptions.balanced_ankle_range_deg``
         of upright.
+
+        Parameters
+        ----------
+        knee, hip : array_like
+            Knee angle q_2 and hip angle q_3, rad; they broadcast together.
         """
         p1, _, p3, _, p5, _ = self.geometry.phi
         q2 = np.asarray(knee, dtype=float)
@@ -161,7 +257,13 @@ class Model:
         return np.where(ok, math.pi / 2 + rel, np.nan)
 
     def balanced_ankle(self, knee: ArrayLike, hip: ArrayLike) -> Array:
-        """Like :meth:`balanced_ankle_or_nan` but raises :class:`ModelError` if any has no answer."""
+        """Like :meth:`balanced_ankle_or_nan` but raises :class:`ModelError` if any has no answer.
+
+        Parameters
+        ----------
+        knee, hip : array_like
+            Knee angle q_2 and hip angle q_3, rad; they broadcast together.
+        """
         q1 = self.balanced_ankle_or_nan(knee, hip)
         if np.any(np.isnan(q1)):
             lo, hi = self.params.assumptions.balanced_ankle_range_deg
@@ -175,7 +277,13 @@ class Model:
 
     # -- ZMP (Eq. 2-7) -----------------------------------------------------------
     def zmp(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Computed ZMP, anterior-positive, metres from the ankle."""
+        """Computed ZMP (Eq. 2-7), anterior-positive, metres from the ankle, shape (...).
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like
+            Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+        """
         a = self.params.assumptions
         _, Lp, _ = self.momentum(q, np.zeros_like(as_array(q)))
         tau = self.momentum_rate(q, qd, qdd) - Lp
@@ -183,14 +291,29 @@ class Model:
         return zmp_from_wrench(tau, dP, a.supported_mass, self.g, a.ankle_height_m)
 
     def in_support(self, zmp: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the ZMP lies between the assumptions' ``support_heel_m`` and ``support_toe_m``.
+
+        Parameters
+        ----------
+        zmp : array_like
+            Anterior-positive ZMP, m from the ankle, any shape.
+        """
         a = self.params.assumptions
         return in_support(zmp, a.support_heel_m, a.support_toe_m)
 
     # -- energy (for checks) -------------------------------------------------------
     def energy(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """Kinetic plus gravitational potential energy of the pendulum, J; the foot's elastic energy is not included.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         return _pend.kinetic_energy(self.geometry, q, qd) + _pend.potential_energy(self.geometry, q)
 
     def describe(self) -> dict[str, Any]:
+        """Headline numbers: Phi_1..Phi_14, the foot's zero-moment angle and upright stiffness, the supported mass."""
         return {
             "phi": self.phi_full.tolist(),
             "theta_star_rad": self.ankle.theta_star,

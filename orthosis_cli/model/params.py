@@ -48,6 +48,7 @@ class Inertial:
             positive(getattr(self, name), name)
 
     def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        """(Phi_1, ..., Phi_6) in Table 6 order."""
         return (self.phi1_kg_m, self.phi2_kg_m2, self.phi3_kg_m, self.phi4_kg_m2, self.phi5_kg_m, self.phi6_kg_m2)
 
 
@@ -78,6 +79,7 @@ class Friction:
         finite(self.hip_bias_nm, "hip_bias_nm")
 
     def as_tuple(self) -> tuple[float, ...]:
+        """(Phi_7, ..., Phi_14) in Table 6 order."""
         return (
             self.ankle_plantar_damping_nm_s_per_rad,
             self.ankle_dorsi_damping_nm_s_per_rad,
@@ -112,6 +114,7 @@ class AnkleStiffness:
         positive(self.beta_rad, "beta_rad")
 
     def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        """(k_p, k_d, theta_p, theta_d, theta_0, beta) in Table 3 order."""
         return (
             self.k_p_nm_per_rad,
             self.k_d_nm_per_rad,

@@ -37,7 +37,13 @@ class Geometry(NamedTuple):
 
 
 def as_array(x: ArrayLike) -> Array:
-    """Float array; complex input is kept so that complex-step derivatives work."""
+    """Float array; complex input is kept so that complex-step derivatives work.
+
+    Parameters
+    ----------
+    x : array_like
+        Anything :func:`numpy.asarray` accepts.
+    """
     a = np.asarray(x)
     return a if np.iscomplexobj(a) else a.astype(float, copy=False)
 
@@ -50,7 +56,15 @@ def _split(q: ArrayLike) -> tuple[Array, Array, Array]:
 
 
 def mass_matrix(geo: Geometry, q: ArrayLike) -> Array:
-    """Joint-space mass matrix :math:`M(q)`, shape ``(..., 3, 3)``."""
+    """Joint-space mass matrix :math:`M(q)`, shape ``(..., 3, 3)``.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    """
     _p1, p2, p3, p4, p5, p6 = geo.phi
     _, q2, q3 = _split(q)
     m12 = geo.l1 * p3 * np.cos(q2)
@@ -70,7 +84,15 @@ def mass_matrix(geo: Geometry, q: ArrayLike) -> Array:
 
 
 def coriolis(geo: Geometry, q: ArrayLike, qd: ArrayLike) -> Array:
-    r"""Centrifugal and Coriolis torques :math:`h(q, \dot q)`, shape ``(..., 3)``."""
+    r"""Centrifugal and Coriolis torques :math:`h(q, \dot q)`, Nm, shape ``(..., 3)``.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd : array_like
+        Joint angles (rad) and velocities (rad/s), shape (..., 3).
+    """
     _, _p2, p3, _, p5, _ = geo.phi
     _, q2, q3 = _split(q)
     d1, d2, d3 = _split(qd)
@@ -91,7 +113,15 @@ def coriolis(geo: Geometry, q: ArrayLike, qd: ArrayLike) -> Array:
 
 
 def gravity(geo: Geometry, q: ArrayLike) -> Array:
-    """Gravity torques :math:`G(q)`, shape ``(..., 3)``; G_2, G_3 are Eq. 15's compensation."""
+    """Gravity torques :math:`G(q)`, Nm, shape ``(..., 3)``; G_2, G_3 are Eq. 15's compensation.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    """
     p1, _, p3, _, p5, _ = geo.phi
     q1, q2, q3 = _split(q)
     g1 = geo.g * p1 * np.cos(q1)
@@ -101,7 +131,17 @@ def gravity(geo: Geometry, q: ArrayLike) -> Array:
 
 
 def regressor(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-    r"""Nominal regressor :math:`Y_n` of Eq. 1, shape ``(..., 3, 6)``."""
+    r"""Nominal regressor :math:`Y_n` of Eq. 1, shape ``(..., 3, 6)``: :math:`u = Y_n \Phi_n`.
+
+    Uses L_1, L_2 and g from ``geo``, not its Phi.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd, qdd : array_like
+        Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+    """
     L1, L2, g = geo.l1, geo.l2, geo.g
     q1, q2, q3 = _split(q)
     d1, d2, d3 = _split(qd)
@@ -130,7 +170,20 @@ def regressor(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Arr
 
 
 def solve3(M: Array, b: Array) -> Array:
-    """Solve batched symmetric 3x3 systems in closed form (cofactors), ``(...,3,3)``, ``(...,3)``."""
+    """Solve batched symmetric 3x3 systems in closed form (cofactors), ``(...,3,3)``, ``(...,3)``.
+
+    Parameters
+    ----------
+    M : ndarray
+        Symmetric matrices, shape (..., 3, 3); only the upper triangle is read.
+    b : ndarray
+        Right-hand sides, shape (..., 3), broadcasting with M's leading shape.
+
+    Returns
+    -------
+    ndarray
+        x with :math:`M x = b`, shape (..., 3).
+    """
     a, bb, c = M[..., 0, 0], M[..., 0, 1], M[..., 0, 2]
     d, e = M[..., 1, 1], M[..., 1, 2]
     f = M[..., 2, 2]
@@ -149,7 +202,15 @@ def solve3(M: Array, b: Array) -> Array:
 
 
 def link_rows(geo: Geometry, q: ArrayLike) -> Array:
-    r"""Rows of Appendix 1's first line: :math:`L = \sum_k r_k(q)\,\omega_k`, shape ``(..., 3)``."""
+    r"""Rows of Appendix 1's first line: :math:`L = \sum_k r_k(q)\,\omega_k`, shape ``(..., 3)``.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    """
     _, p2, p3, p4, p5, p6 = geo.phi
     _, q2, q3 = _split(q)
     c2, c3, c23 = np.cos(q2), np.cos(q3), np.cos(q2 + q3)
@@ -160,7 +221,14 @@ def link_rows(geo: Geometry, q: ArrayLike) -> Array:
 
 
 def link_velocities(qd: ArrayLike) -> Array:
-    """Absolute link angular velocities omega_k = sum_{j<=k} qdot_j."""
+    """Absolute link angular velocities omega_k = sum_{j<=k} qdot_j, rad/s, shape (..., 3).
+
+    Parameters
+    ----------
+    qd : array_like
+        Relative joint velocities, rad/s, shape (..., 3).  Joint accelerations give the
+        links' angular accelerations the same way.
+    """
     return np.cumsum(as_array(qd), axis=-1)
 
 
@@ -168,7 +236,15 @@ def momentum(geo: Geometry, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array, 
     r"""Angular momentum about the ankle and its nominal derivatives (Eq. 13-14).
 
     Returns :math:`(L, L', L'')` where :math:`L' = -g\,\sum m_k C_k\cdot\hat x` is the
-    gravity moment and :math:`L''` its time derivative.
+    gravity moment and :math:`L''` its time derivative; each has shape (...), in
+    kg m^2/s, Nm and Nm/s.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd : array_like
+        Joint angles (rad) and velocities (rad/s), shape (..., 3).
     """
     p1, _, p3, _, p5, _ = geo.phi
     q1, q2, q3 = _split(q)
@@ -182,7 +258,15 @@ def momentum(geo: Geometry, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array, 
 
 
 def momentum_rate(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-    r"""Exact :math:`dL/dt` from kinematics (the planar form of Eq. 7)."""
+    r"""Exact :math:`dL/dt` about the ankle from kinematics (the planar form of Eq. 7), Nm, shape (...).
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd, qdd : array_like
+        Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+    """
     _, _, p3, _, p5, _ = geo.phi
     _, q2, q3 = _split(q)
     _, d2, d3 = _split(qd)
@@ -202,7 +286,17 @@ def momentum_rate(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) ->
 
 
 def weighted_com(geo: Geometry, q: ArrayLike) -> Array:
-    """:math:`\\sum_k m_k C_k = \\Phi_1 e_1 + \\Phi_3 e_2 + \\Phi_5 e_3`, shape ``(..., 2)`` (kg m)."""
+    """:math:`\\sum_k m_k C_k = \\Phi_1 e_1 + \\Phi_3 e_2 + \\Phi_5 e_3`, shape ``(..., 2)`` (kg m).
+
+    :math:`e_k` is the unit vector along link k; x and y are relative to the ankle.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    """
     p1, _, p3, _, p5, _ = geo.phi
     q1, q2, q3 = _split(q)
     t2 = q1 + q2
@@ -213,7 +307,15 @@ def weighted_com(geo: Geometry, q: ArrayLike) -> Array:
 
 
 def weighted_com_acceleration(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-    r""":math:`\dot P = \frac{d^2}{dt^2}\sum_k m_k C_k`, shape ``(..., 2)`` (N)."""
+    r""":math:`\dot P = \frac{d^2}{dt^2}\sum_k m_k C_k`, shape ``(..., 2)`` (N).
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd, qdd : array_like
+        Joint angles (rad), velocities (rad/s) and accelerations (rad/s^2), shape (..., 3).
+    """
     p1, _, p3, _, p5, _ = geo.phi
     q1, q2, q3 = _split(q)
     theta = np.stack([q1, q1 + q2, q1 + q2 + q3], axis=-1)
@@ -227,17 +329,47 @@ def weighted_com_acceleration(geo: Geometry, q: ArrayLike, qd: ArrayLike, qdd: A
 
 
 def kinetic_energy(geo: Geometry, q: ArrayLike, qd: ArrayLike) -> Array:
+    r"""Kinetic energy :math:`\tfrac12 \dot q^\top M(q)\,\dot q`, J, shape (...).
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q, qd : array_like
+        Joint angles (rad) and velocities (rad/s), shape (..., 3).
+    """
     M = mass_matrix(geo, q)
     v = as_array(qd)
     return 0.5 * np.einsum("...i,...ij,...j->...", v, M, v)
 
 
 def potential_energy(geo: Geometry, q: ArrayLike) -> Array:
+    """Gravitational potential energy, zero with every centre of mass at ankle height, J, shape (...).
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    """
     return geo.g * weighted_com(geo, q)[..., 1]
 
 
 def joint_positions(geo: Geometry, q: ArrayLike, l3: float) -> Array:
-    """Ankle, knee, hip and head positions, shape ``(..., 4, 2)`` (for plots)."""
+    """Ankle, knee, hip and head positions, shape ``(..., 4, 2)`` (for plots).
+
+    Positions are (x, y) in m with the ankle at the origin.
+
+    Parameters
+    ----------
+    geo : Geometry
+        Phi_1..Phi_6, the link lengths L_1, L_2 and g.
+    q : array_like
+        Joint angles [q_1, q_2, q_3], rad, shape (..., 3).
+    l3 : float
+        Length of the third segment, hip to head (the trunk), m.
+    """
     q1, q2, q3 = _split(q)
     th = np.stack([q1, q1 + q2, q1 + q2 + q3], axis=-1)
     lengths = np.array([geo.l1, geo.l2, l3])

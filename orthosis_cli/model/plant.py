@@ -45,12 +45,14 @@ class PlantOptions:
 
     @property
     def friction_terms(self) -> FrictionTerms:
+        """The non-nominal terms these options switch on."""
         return FrictionTerms(
             ankle_damping=self.ankle_damping, viscous=self.viscous, coulomb=self.coulomb, bias=self.bias
         )
 
     @classmethod
     def frictionless(cls) -> PlantOptions:
+        """Options with every non-nominal term off; the foot's stiffness stays on and nothing saturates."""
         return cls(ankle_damping=False, viscous=False, coulomb=False, bias=False)
 
 
@@ -63,23 +65,52 @@ class Plant:
         self._terms = options.friction_terms
 
     def actuator_torques(self, u_act: ArrayLike) -> Array:
-        """Actuator torques after saturation, shape (..., 2)."""
+        """Actuator torques after saturation at ``torque_limit_nm``, Nm, shape (..., 2).
+
+        Parameters
+        ----------
+        u_act : array_like
+            Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
+        """
         u = as_array(u_act)
         lim = self.options.torque_limit_nm
         return np.clip(u, -lim, lim) if lim is not None else u
 
     def ankle_torque(self, q: ArrayLike) -> Array:
-        """Torque of the foot's stiffness on the shank (Nm); zero when switched off."""
+        """Torque of the foot's stiffness on the shank (Nm); zero when switched off.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles, rad, shape (..., 3); only q_1 is used.
+        """
         q1 = as_array(q)[..., 0]
         if not self.options.ankle_stiffness:
             return np.zeros_like(q1)
         return self.model.ankle_torque(q1)
 
     def friction(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """The active non-nominal torques F of Eq. 12, in their smooth forms, Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         return self.model.nonnominal_torque(q, qd, self._terms, smooth=True)
 
     def applied_torques(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
-        """[u_1, u_2, u_3]: foot torque and (saturated) actuator torques, shape (..., 3)."""
+        """[u_1, u_2, u_3]: foot torque and (saturated) actuator torques, Nm, shape (..., 3).
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles, rad, shape (..., 3).
+        qd : array_like
+            Joint velocities, rad/s, shape (..., 3); not used (the torques depend on q only).
+        u_act : array_like
+            Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
+        """
         u = self.actuator_torques(u_act)
         u1 = self.ankle_torque(q)
         return np.concatenate([u1[..., None], u], axis=-1)
@@ -89,10 +120,25 @@ class Plant:
 
         Exposed so that fixtures which hold some joints (the rig's identification
         set-ups) solve only the free rows of the same equations.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        u_act : array_like
+            Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
         """
         m = self.model
         return self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
 
     def accel(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
-        """Joint accelerations (..., 3) for state (q, qd) and actuator torques [u_2, u_3]."""
+        """Joint accelerations (rad/s^2, shape (..., 3)) for state (q, qd) and actuator torques [u_2, u_3].
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        u_act : array_like
+            Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
+        """
         return solve3(self.model.mass_matrix(q), self.rhs(q, qd, u_act))

@@ -26,7 +26,21 @@ Array = NDArray[Any]
 
 
 def zmp_from_wrench(ankle_moment: ArrayLike, dP: ArrayLike, mass: float, g: float, ankle_height: float) -> Array:
-    """Anterior-positive ZMP (m) from the ground moment about the ankle and :math:`\\dot P` (..., 2)."""
+    """Anterior-positive ZMP (m) from the ground moment about the ankle and :math:`\\dot P` (..., 2).
+
+    Parameters
+    ----------
+    ankle_moment : array_like
+        The ground reaction's moment about the ankle, :math:`\\tau = \\dot L - L'`, Nm, shape (...).
+    dP : array_like
+        Rate of change of linear momentum :math:`\\dot P = [\\dot P_x, \\dot P_y]`, N, shape (..., 2).
+    mass : float
+        The mass :math:`m` the feet carry, kg.
+    g : float
+        Gravitational acceleration, m/s^2.
+    ankle_height : float
+        Height :math:`h` of the ankle above the ground, m.
+    """
     tau = as_array(ankle_moment)
     dPa = as_array(dP)
     fx = dPa[..., 0]
@@ -35,5 +49,14 @@ def zmp_from_wrench(ankle_moment: ArrayLike, dP: ArrayLike, mass: float, g: floa
 
 
 def in_support(zmp: ArrayLike, heel: float, toe: float) -> NDArray[np.bool_]:
+    """Whether the ZMP lies in the support region ``heel <= zmp <= toe``.
+
+    Parameters
+    ----------
+    zmp : array_like
+        Anterior-positive ZMP, m from the ankle, any shape.
+    heel, toe : float
+        Rear and front edges of the support region, m, anterior-positive.
+    """
     z = np.asarray(zmp, dtype=float)
     return (z >= heel) & (z <= toe)
