@@ -45,7 +45,7 @@ def test_compiled_loop_matches_plant_accel_and_controller_torques(
     # a fixed seed per case: hash() of a str changes with PYTHONHASHSEED, so the states would differ per run
     X = _states(300, seed=zlib.crc32(f"{ctrl}/{plant_name}".encode()))
     ref = loop.outputs(X)
-    got = kernel.eval_batch(X, kernel.pack(loop.plant, controller))
+    got = kernel.eval_batch(X, *kernel.pack(loop.plant, controller))
 
     def rel(a: np.ndarray, b: np.ndarray) -> float:
         return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
@@ -67,9 +67,9 @@ def test_compiled_loop_matches_plant_accel_and_controller_torques(
 def test_compiled_rhs_single_equals_closed_loop_rhs(model: Model, paper_dir: Path) -> None:
     controller = load_controller(paper_dir / "mbc.yaml", model)
     loop = integrate.ClosedLoop(Plant(model), controller)
-    p = kernel.pack(loop.plant, controller)
+    p, c = kernel.pack(loop.plant, controller)
     for x in _states(20, seed=3):
-        np.testing.assert_allclose(kernel.rhs_single(x, p), loop.rhs(0.0, x), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(kernel.rhs_single(x, p, c), loop.rhs(0.0, x), rtol=1e-12, atol=1e-12)
 
 
 def test_compiled_rk4_follows_numpy_rk4_step_for_step(model: Model, paper_dir: Path) -> None:
@@ -78,9 +78,9 @@ def test_compiled_rk4_follows_numpy_rk4_step_for_step(model: Model, paper_dir: P
     x0 = np.array([float(model.balanced_ankle(-0.4, 0.9)), -0.4, 0.9, 0, 0, 0])
     X = integrate.rk4(loop.rhs, x0, 1e-3, 800)
     out = loop.outputs(X)
-    raw = kernel.run_cells(
-        x0[None], kernel.pack(loop.plant, controller), 1e-3, 800, 0.035, 1.66, 0.035, False, 1e-3, 0.01, 0.1
-    )[0]
+    p, c = kernel.pack(loop.plant, controller)
+    zero = np.zeros(1, dtype=np.int64)
+    raw = kernel.run_cells(x0[None], p[None], c[None], zero, zero, kernel.settings(1e-3, 800, 0.035, 1.66, 0.035))[0]
     r = dict(zip(kernel.CELL_FIELDS, raw, strict=True))
     assert r["peak_torque_hip_nm"] == pytest.approx(np.abs(out["u"][:, 2]).max(), rel=1e-10)
     assert r["peak_torque_knee_nm"] == pytest.approx(np.abs(out["u"][:, 1]).max(), rel=1e-10)
@@ -95,3 +95,14 @@ def test_unknown_controller_type_is_refused_by_the_engine(model: Model) -> None:
 
     with pytest.raises(ConfigError, match="not supported by the batch engine"):
         kernel.pack(Plant(model), Other())  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("ctrl", CONTROLLERS)
+def test_simulate_steps_a_compiled_rk4_that_follows_the_numpy_rk4(model: Model, paper_dir: Path, ctrl: str) -> None:
+    controller = load_controller(paper_dir / f"{ctrl}.yaml", model)
+    loop = integrate.ClosedLoop(Plant(model, PlantOptions(torque_limit_nm=17.2)), controller)
+    x0 = np.array([float(model.balanced_ankle(-0.41, 0.94)), -0.41, 0.94, 0.0, 0.0, 0.0])
+    ref = integrate.rk4(loop.rhs, x0, 1e-3, 1500, every=5)
+    got = kernel.run_trajectory(x0, *kernel.pack(loop.plant, controller), 1e-3, 1500, 5)
+    assert got.shape == ref.shape == (301, 6)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10)

@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from orthosis_cli.errors import ModelError
 from orthosis_cli.model.params import AnkleStiffness
@@ -113,8 +112,22 @@ def zero_moment_angle(p: AnkleStiffness) -> float:
     if sign_change.size == 0:
         raise ModelError("ankle_stiffness: Eq. 8 has no zero-moment angle near theta_p/theta_d; check the parameters")
     i = int(sign_change[0])
-    root = brentq(lambda t: float(moment(p, t)), float(grid[i]), float(grid[i + 1]), xtol=1e-15, rtol=1e-15)
-    return float(root)
+    # bisection to the last bit of the bracket, rather than scipy.optimize.brentq: importing scipy.optimize
+    # costs 0.3 s of every command's start-up, and every command builds a model
+    a, b = float(grid[i]), float(grid[i + 1])
+    fa = float(moment(p, a))
+    while True:
+        mid = 0.5 * (a + b)
+        if mid in (a, b):
+            break
+        fm = float(moment(p, mid))
+        if fm == 0.0:
+            return mid
+        if (fm < 0.0) == (fa < 0.0):
+            a, fa = mid, fm
+        else:
+            b = mid
+    return a if abs(fa) <= abs(float(moment(p, b))) else b
 
 
 class Ankle:

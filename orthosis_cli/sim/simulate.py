@@ -26,7 +26,8 @@ from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.sim.integrate import ClosedLoop, rk4
+from orthosis_cli.sim import kernel
+from orthosis_cli.sim.integrate import ClosedLoop
 from orthosis_cli.sim.metrics import Metrics, MetricThresholds, trajectory_metrics
 
 Array = NDArray[Any]
@@ -136,13 +137,28 @@ def sample_times(cfg: SimulateConfig) -> Array:
 
 
 def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
-    """States at :func:`sample_times`, shape (T, 6)."""
+    """States at :func:`sample_times`, shape (T, 6).
+
+    ``rk4`` steps the compiled copy of the closed loop (:func:`orthosis_cli.sim.kernel.run_trajectory`,
+    the same steps as :func:`~orthosis_cli.sim.integrate.rk4` on ``loop`` and pinned to it by the
+    tests); the scipy methods integrate ``loop`` itself.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The plant and the controller.
+    x0 : ndarray
+        The initial state (6,).
+    cfg : SimulateConfig
+        Horizon, integrator and sample rate.
+    """
     s = cfg.integrator
     t = sample_times(cfg)
     if s.method == "rk4":
         every = round(1.0 / (s.sample_rate_hz * s.dt_s))
         n_steps = (len(t) - 1) * every
-        return rk4(loop.rhs, x0, s.dt_s, n_steps, every)
+        p, c = kernel.pack(loop.plant, loop.controller)
+        return np.asarray(kernel.run_trajectory(np.asarray(x0, dtype=float), p, c, s.dt_s, n_steps, every))
     from scipy.integrate import solve_ivp
 
     sol = solve_ivp(loop.rhs, (0.0, float(t[-1])), x0, method=s.method, t_eval=t, rtol=s.rtol, atol=s.atol)

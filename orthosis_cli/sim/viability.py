@@ -125,20 +125,29 @@ def initial_states(model: Model, knee_deg: Array, hip_deg: Array) -> Array:
     return X
 
 
-def kernel_args(cfg: ViabilityConfig) -> tuple[Any, ...]:
-    """The scalar arguments of :func:`~orthosis_cli.sim.kernel.run_cells` after ``X0, p``."""
+def engine_settings(cfg: ViabilityConfig, *, stop_at_failure: bool = False) -> Array:
+    """The settings vector of :func:`~orthosis_cli.sim.kernel.run_cells` for a viability config.
+
+    Parameters
+    ----------
+    cfg : ViabilityConfig
+        Horizon, thresholds and engine options.
+    stop_at_failure : bool
+        Stop each cell at its first failure (a design objective needs only the verdict).
+    """
     th = cfg.thresholds
     e = cfg.engine
-    return (
+    return kernel.settings(
         e.dt_s,
         cfg.n_steps,
         math.radians(th.settle_band_deg),
         math.radians(th.destabilised_deg),
         math.radians(th.hyperextension_deg),
-        e.early_stop,
-        math.radians(e.rest_speed_deg_s),
-        math.radians(e.rest_margin_deg),
-        e.rest_torque_margin_nm,
+        early_stop=e.early_stop,
+        rest_speed=math.radians(e.rest_speed_deg_s),
+        rest_margin_rad=math.radians(e.rest_margin_deg),
+        rest_torque_margin=e.rest_torque_margin_nm,
+        stop_at_failure=stop_at_failure,
     )
 
 
@@ -169,19 +178,52 @@ def classify(raw: Array, X0: Array, cfg: ViabilityConfig) -> dict[str, Array]:
     return res
 
 
-def run_chunk(task: tuple[int, Array, Array, tuple[Any, ...], ViabilityConfig]) -> tuple[int, dict[str, Array]]:
-    """One chunk: (chunk id, initial states, packed loop, kernel args, config) -> classified cells."""
-    chunk, X0, p, args, cfg = task
-    ok = ~np.isnan(X0[:, 0])
-    raw = kernel.run_cells(np.ascontiguousarray(X0[ok]), p, *args)
-    return chunk, classify(raw, X0, cfg)
+@dataclass(frozen=True)
+class ChunkTask:
+    """One chunk of a map: its cells' initial states and the packed closed loop (picklable, for workers)."""
+
+    index: int
+    X0: Array
+    plant: Array
+    controller: Array
+    settings: Array
+    cfg: ViabilityConfig
+
+
+def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
+    """Classify one chunk's cells: ``(chunk index, per-cell maps)``.
+
+    Parameters
+    ----------
+    task : ChunkTask
+        The chunk.
+    """
+    ok = ~np.isnan(task.X0[:, 0])
+    n = int(np.count_nonzero(ok))
+    zeros = np.zeros(n, dtype=np.int64)
+    raw = kernel.run_cells(
+        np.ascontiguousarray(task.X0[ok]), task.plant[None, :], task.controller[None, :], zeros, zeros, task.settings
+    )
+    return task.index, classify(raw, task.X0, task.cfg)
 
 
 def compute_cells(model: Model, controller: Controller, cfg: ViabilityConfig, knee_deg: Array, hip_deg: Array) -> Any:
-    """Classify arbitrary cells in memory (flat knee/hip arrays, deg): the engine without files."""
+    """Classify arbitrary cells in memory (flat knee/hip arrays, deg): the engine without files.
+
+    Parameters
+    ----------
+    model : Model
+        The plant model (and the controller's).
+    controller : Controller
+        The controller.
+    cfg : ViabilityConfig
+        Horizon, plant options, thresholds and engine options (its grid is not used).
+    knee_deg, hip_deg : array_like
+        Initial knee and hip angles of each cell, deg from upright.
+    """
     X0 = initial_states(model, knee_deg, hip_deg)
-    p = kernel.pack(Plant(model, cfg.plant), controller)
-    return run_chunk((0, X0, p, kernel_args(cfg), cfg))[1]
+    p, c = kernel.pack(Plant(model, cfg.plant), controller)
+    return run_chunk(ChunkTask(0, X0, p, c, engine_settings(cfg), cfg))[1]
 
 
 def reference_cells(
@@ -209,13 +251,13 @@ def reference_cells(
     X0 = initial_states(model, knee_deg, hip_deg)
     plant = Plant(model, cfg.plant)
     loop = integrate.ClosedLoop(plant, controller)
-    p = kernel.pack(plant, controller)
+    p, c = kernel.pack(plant, controller)
     t = np.arange(cfg.n_steps + 1) * cfg.engine.dt_s
     a = model.params.assumptions
     rows = []
 
     def compiled(_t: float, x: Array) -> Array:
-        return np.asarray(kernel.rhs_single(x, p))
+        return np.asarray(kernel.rhs_single(x, p, c))
 
     f: Callable[[float, Array], Array] = compiled if compiled_rhs else loop.rhs
     for x0 in X0[~np.isnan(X0[:, 0])]:
@@ -226,6 +268,10 @@ def reference_cells(
         dev = np.abs(X[:, :3] - np.array([math.pi / 2, 0.0, 0.0])).max(axis=-1)
         outside = np.nonzero(dev > math.radians(cfg.thresholds.settle_band_deg))[0]
         inside = (out["zmp"] >= a.support_heel_m) & (out["zmp"] <= a.support_toe_m)
+        th = cfg.thresholds
+        failed = np.nonzero(
+            (X[:, 1] >= math.radians(th.hyperextension_deg)) | ~inside | (dev > math.radians(th.destabilised_deg))
+        )[0]
         rows.append(
             [
                 m["peak_torque_knee_nm"],
@@ -238,7 +284,8 @@ def reference_cells(
                 float(outside[-1]) if outside.size else -1.0,
                 float(len(t)),
                 float(cfg.n_steps),
+                float(failed[0]) if failed.size else -1.0,
             ]
         )
-    raw = np.array(rows, dtype=float).reshape(-1, 10)
+    raw = np.array(rows, dtype=float).reshape(-1, kernel.N_FIELDS)
     return classify(raw, X0, cfg)

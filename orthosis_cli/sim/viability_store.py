@@ -35,9 +35,10 @@ from orthosis_cli.sim.viability import (
     CELL_DATASETS,
     NOT_DONE,
     OUTCOME_NAMES,
+    ChunkTask,
     ViabilityConfig,
+    engine_settings,
     initial_states,
-    kernel_args,
     run_chunk,
 )
 
@@ -251,14 +252,14 @@ def run(
     with h5py.File(part, "r") as fh:
         done = fh["chunk_done"][()]
     todo = [c for c in mine if not done[c]]
-    p = kernel.pack(Plant(model, cfg.plant), controller)
-    args = kernel_args(cfg)
+    p, ctl = kernel.pack(Plant(model, cfg.plant), controller)
+    settings = engine_settings(cfg)
     C = cfg.chunk_cells
 
-    def task(c: int) -> tuple[int, Array, Array, tuple[Any, ...], ViabilityConfig]:
+    def task(c: int) -> ChunkTask:
         idx = np.arange(c * C, min((c + 1) * C, n_cells))
         i, j = np.divmod(idx, nk)
-        return c, initial_states(model, knee_ax[j], hip_ax[i]), p, args, cfg
+        return ChunkTask(c, initial_states(model, knee_ax[j], hip_ax[i]), p, ctl, settings, cfg)
 
     tasks = [task(c) for c in todo]
     ex = executor if executor is not None else SerialExecutor()
