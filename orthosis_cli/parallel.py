@@ -130,19 +130,10 @@ def _worker_init() -> None:
     threading.Thread(target=watch, name="orthosis-parent-watch", daemon=True).start()
 
 
-class LocalExecutor(_Base):
-    """A pool of local worker processes; at most ``2 * workers`` tasks are in flight."""
+class _PoolExecutor(_Base):
+    """A local pool (processes or threads); at most ``2 * workers`` tasks are in flight."""
 
-    def __init__(self, workers: int) -> None:
-        import multiprocessing as mp
-
-        self.workers = workers
-        self.description = f"{workers} local processes"
-        single_threaded_blas()  # inherited by the spawned workers
-        # spawn: workers never inherit locks or open HDF5 handles from the parent
-        self._pool = ProcessPoolExecutor(
-            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
-        )
+    _pool: Any
 
     def imap_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[tuple[int, R]]:
         """Yield ``(index, result)`` as tasks finish, submitting more as they do.
@@ -152,9 +143,9 @@ class LocalExecutor(_Base):
         Parameters
         ----------
         fn : callable
-            The task; a picklable (module-level) function.
+            The task (for processes: a picklable, module-level function).
         items : sequence
-            Its inputs; picklable.
+            Its inputs (for processes: picklable).
         """
         pending: dict[Future[R], int] = {}
         it = iter(enumerate(items))
@@ -181,8 +172,39 @@ class LocalExecutor(_Base):
                 fut.cancel()
 
     def close(self) -> None:
-        """Cancel pending tasks and wait for the worker processes to exit."""
+        """Cancel pending tasks and wait for the running ones (and the workers) to finish."""
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class LocalExecutor(_PoolExecutor):
+    """A pool of local worker processes, for tasks that hold the GIL (Python-level optimisers)."""
+
+    def __init__(self, workers: int) -> None:
+        import multiprocessing as mp
+
+        self.workers = workers
+        self.description = f"{workers} local processes"
+        single_threaded_blas()  # inherited by the spawned workers
+        # spawn: workers never inherit locks or open HDF5 handles from the parent
+        self._pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
+        )
+
+
+class ThreadExecutor(_PoolExecutor):
+    """A pool of threads in this process, for tasks that spend their time in the compiled kernel.
+
+    The kernel's calls release the GIL, so threads run cells in parallel without the
+    cost of starting processes (about a second for two spawned workers) or pickling
+    their inputs, and a Ctrl-C needs no worker to be stopped.
+    """
+
+    def __init__(self, workers: int) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.workers = workers
+        self.description = f"{workers} threads"
+        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="orthosis-worker")
 
 
 class DaskExecutor(_Base):
@@ -233,15 +255,18 @@ class DaskExecutor(_Base):
         self._client.close()
 
 
-def make_executor(workers: int | None = None, dask: str | None = None) -> Executor:
+def make_executor(workers: int | None = None, dask: str | None = None, *, threads: bool = False) -> Executor:
     """The executor for ``--workers N`` or ``--dask ADDRESS`` (not both).
 
     Parameters
     ----------
     workers : int, optional
-        Local processes; 1 runs in-process, ``None`` uses every available core.
+        Local workers; 1 runs in-process, ``None`` uses every available core.
     dask : str, optional
         A Dask scheduler's address (``tcp://host:8786``).
+    threads : bool
+        Local workers are threads (tasks that run in the compiled kernel, which releases
+        the GIL) rather than processes.
     """
     if dask and workers is not None:
         raise ConfigError("--workers and --dask: give one (on a cluster, the Dask workers do the work)")
@@ -252,7 +277,7 @@ def make_executor(workers: int | None = None, dask: str | None = None) -> Execut
         raise ConfigError(f"--workers: expected at least 1, got {n}")
     if n == 1:
         return SerialExecutor()
-    return LocalExecutor(n)
+    return ThreadExecutor(n) if threads else LocalExecutor(n)
 
 
 def ordered(results: Iterator[tuple[int, R]], n: int) -> list[R]:

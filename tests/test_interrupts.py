@@ -55,9 +55,6 @@ def test_a_signal_during_a_rig_run_keeps_the_data_and_disables_the_device(
     model: Model, paper_dir: Path, tmp_path: Path, signum: int, code: int
 ) -> None:
     ctrl = load_controller(paper_dir / "mbc.yaml", model)
-    # compile the device's plant step first (a fresh clone has no numba cache), so the clock below
-    # measures the run and not the compiler
-    run_rig(model, ctrl, RigRunSpec("crouch-to-stand"), ideal_config(0.05), IDEAL, tmp_path / "warm.h5")
     out = tmp_path / "run.h5"
     timer = threading.Timer(1.0, os.kill, (os.getpid(), signum))
     timer.start()

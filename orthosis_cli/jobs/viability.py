@@ -91,7 +91,7 @@ def run(
     if plot is not None:
         plots.require()
     kw: dict[str, Any] = {"progress": progress} if progress is not None else {}
-    with make_executor(workers, dask) as ex:
+    with make_executor(workers, dask, threads=True) as ex:
         res = vs.run(
             m,
             ctl,

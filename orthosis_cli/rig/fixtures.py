@@ -145,12 +145,6 @@ class Legs:
         self._packed: Array | None = None
         if fixture == "standing" and compiled:
             self._packed = np.stack([pack_plant(self.plants[min(i, len(self.plants) - 1)]) for i in range(2)])
-            # compile (or load from numba's cache) now, during set-up: lazily, the first call would land
-            # on the first enabled period and stall it by 0.2 s (warm cache) to 1.6 s (cold)
-            x, u = np.zeros((2, 6)), np.zeros((2, 2))
-            x[:, 0] = math.pi / 2
-            step_held(x, self._packed, u, 1e-3)
-            eval_held(x, self._packed, u)
 
     def model(self, leg: int) -> Model:
         """The :class:`Model` of one leg (the same for both when the legs are symmetric).

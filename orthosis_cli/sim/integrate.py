@@ -6,7 +6,7 @@ Two routes, one set of equations:
   :meth:`~orthosis_cli.model.plant.Plant.accel` and the controller's
   ``torques`` -- the reference dynamics path of the project -- vectorised over
   any batch of states.  :func:`rk4` steps it with numpy; ``simulate`` uses it.
-* :mod:`orthosis_cli.sim.kernel` is a compiled (numba) copy of the same closed
+* :mod:`orthosis_cli.sim.kernel` is a compiled (C) copy of the same closed
   loop for the viability engine and the rig's standing legs; it is
   pinned to this path by ``tests/test_integrate.py``.
 
