@@ -103,6 +103,50 @@ def test_simulate_steps_a_compiled_rk4_that_follows_the_numpy_rk4(model: Model, 
     loop = integrate.ClosedLoop(Plant(model, PlantOptions(torque_limit_nm=17.2)), controller)
     x0 = np.array([float(model.balanced_ankle(-0.41, 0.94)), -0.41, 0.94, 0.0, 0.0, 0.0])
     ref = integrate.rk4(loop.rhs, x0, 1e-3, 1500, every=5)
-    got = kernel.run_trajectory(x0, *kernel.pack(loop.plant, controller), 1e-3, 1500, 5)
+    got = kernel.run_trajectory(x0, *kernel.pack(loop.plant, controller), 1e-3, 1500, 5)[:, :6]
     assert got.shape == ref.shape == (301, 6)
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10)
+
+
+def _crouch_cells(model: Model, n: int) -> np.ndarray:
+    knee = np.linspace(-0.5, -0.05, n)
+    hip = np.linspace(-0.2, 0.9, n)
+    q1 = model.balanced_ankle_or_nan(knee, hip)
+    X0 = np.zeros((n, 6))
+    X0[:, 0], X0[:, 1], X0[:, 2] = q1, knee, hip
+    return X0[~np.isnan(q1)]
+
+
+@pytest.mark.parametrize("ctrl", ["mbc", "lqr"])
+def test_a_cell_runs_the_same_in_every_lane_width_and_in_any_batch(model: Model, paper_dir: Path, ctrl: str) -> None:
+    controller = load_controller(paper_dir / f"{ctrl}.yaml", model)
+    p, c = kernel.pack(Plant(model), controller)
+    X0 = _crouch_cells(model, 11)
+    n = len(X0)
+    zero = np.zeros(n, dtype=np.int64)
+    s = kernel.settings(1e-3, 1500, 0.035, 1.66, 0.035)
+    runs = {w: kernel.run_cells(X0, p[None], c[None], zero, zero, s, lanes=w) for w in (1, 4, 8)}
+    for w, r in runs.items():
+        # one lane width: a cell alone (its block padded with copies of it) is bit for bit the cell in a batch
+        alone = kernel.run_cells(X0[3:4], p[None], c[None], zero[:1], zero[:1], s, lanes=w)[0]
+        assert alone.tobytes() == r[3].tobytes(), w
+        # across widths, only the vector maths differ (libmvec's sin, cos and exp against libm's)
+        np.testing.assert_allclose(r[:, :4], runs[1][:, :4], rtol=1e-11, atol=1e-12)
+        np.testing.assert_array_equal(r[:, 6:11], runs[1][:, 6:11])
+
+
+def test_run_cells_steps_what_run_trajectory_steps(model: Model, paper_dir: Path) -> None:
+    controller = load_controller(paper_dir / "mbc.yaml", model)
+    p, c = kernel.pack(Plant(model), controller)
+    x0 = _crouch_cells(model, 3)[1]
+    rec = kernel.run_trajectory(x0, p, c, 1e-3, 1200, 1)
+    zero = np.zeros(1, dtype=np.int64)
+    raw = kernel.run_cells(
+        x0[None], p[None], c[None], zero, zero, kernel.settings(1e-3, 1200, 0.035, 1.66, 0.035), lanes=1
+    )
+    r = dict(zip(kernel.CELL_FIELDS, raw[0], strict=True))
+    assert r["peak_torque_hip_nm"] == np.abs(rec[:, 11]).max()
+    assert r["max_knee_rad"] == rec[:, 1].max()
+    assert r["zmp_min_m"] == rec[:, 15].min()
+    dev = np.abs(rec[:, :3] - np.array([math.pi / 2, 0.0, 0.0])).max(axis=1)
+    assert r["final_dev_rad"] == dev[-1]

@@ -17,7 +17,7 @@ from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller, load_controller, read_spec, spec_to_mapping
 from orthosis_cli.errors import ConfigError, InterruptedRunError, OutputExistsError
 from orthosis_cli.model import Model
-from orthosis_cli.parallel import LocalExecutor, SerialExecutor
+from orthosis_cli.parallel import LocalExecutor, SerialExecutor, ThreadExecutor
 from orthosis_cli.sim import viability as vb
 from orthosis_cli.sim import viability_store as vs
 
@@ -177,6 +177,14 @@ def test_local_processes_equal_in_process_run(model: Model, paper_dir: Path, tmp
     with LocalExecutor(2) as ex:
         _run(model, paper_dir, pooled, executor=ex)
     _assert_bitwise_equal(_read(pooled), _read(serial))
+
+
+def test_local_threads_equal_in_process_run(model: Model, paper_dir: Path, tmp_path: Path) -> None:
+    serial, threaded = tmp_path / "a.h5", tmp_path / "b.h5"
+    _run(model, paper_dir, serial, executor=SerialExecutor())
+    with ThreadExecutor(3) as ex:
+        _run(model, paper_dir, threaded, executor=ex)
+    _assert_bitwise_equal(_read(threaded), _read(serial))
 
 
 def test_dask_local_cluster_equals_local_run(model: Model, paper_dir: Path, tmp_path: Path) -> None:

@@ -51,22 +51,32 @@ _arr = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _idx = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
 _lib.okr_layout.restype = _i64
 _lib.okr_layout.argtypes = [_idx, _i64]
+_lib.okr_lanes.restype = _i64
+_lib.okr_lanes.argtypes = [_i64]
 _lib.okr_eval_batch.argtypes = [_i64, _arr, _arr, _arr, _arr]
 _lib.okr_rhs.argtypes = [_arr, _arr, _arr, _arr]
 _lib.okr_eval_held.argtypes = [_i64, _arr, _arr, _arr, _arr]
 _lib.okr_step_held.argtypes = [_i64, _arr, _arr, _arr, _double, _arr]
-_lib.okr_run_trajectory.argtypes = [_arr, _arr, _arr, _double, _i64, _i64, _arr]
-_lib.okr_run_cells.argtypes = [_i64, _arr, _arr, _arr, _idx, _idx, _arr, _arr]
-for _f in (_lib.okr_eval_batch, _lib.okr_rhs, _lib.okr_eval_held, _lib.okr_step_held, _lib.okr_run_trajectory):
+_lib.okr_run_trajectory.argtypes = [_arr, _arr, _arr, _arr, _arr, _i64, _arr, _arr]
+_lib.okr_run_cells.argtypes = [_i64, _arr, _arr, _arr, _arr, _idx, _idx, _idx, _arr, _arr, _i64]
+for _f in (
+    _lib.okr_eval_batch,
+    _lib.okr_rhs,
+    _lib.okr_eval_held,
+    _lib.okr_step_held,
+    _lib.okr_run_trajectory,
+    _lib.okr_run_cells,
+):
     _f.restype = None
-_lib.okr_run_cells.restype = None
 
 #: the names of the C file's layout constants, in the order of its LAYOUT table
 LAYOUT_NAMES = (
     "P_PHI", "P_L1", "P_L2", "P_G", "P_ANKLE", "P_FR", "P_QR", "P_QR_W", "P_SGN_W", "P_FLAGS", "P_LIMIT", "P_MASS",
     "P_H", "P_HEEL", "P_TOE", "N_PLANT", "CTRL_PASSIVE", "CTRL_MBC", "CTRL_LINEAR", "C_CODE", "C_GAINS", "C_PHI",
-    "C_L1", "C_L2", "C_G", "N_CTRL", "S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER", "S_EARLY", "S_REST_SPEED",
-    "S_REST_MARGIN", "S_REST_TORQUE", "S_STOP_AT_FAILURE", "N_SETTINGS", "N_FIELDS",
+    "C_L1", "C_L2", "C_G", "C_KI", "C_ILIM", "C_ULIM", "C_KNU", "C_FOOT_IN_MOMENTUM", "C_ANKLE", "N_CTRL",
+    "MAX_PUSHES", "R_SEED", "R_NOISE_Q", "R_NOISE_QD", "R_NOISE_U", "R_LAG", "R_DELAY", "R_NPUSH", "R_PUSH", "N_PERT",
+    "DELAY_RING", "S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER", "S_EARLY", "S_REST_SPEED", "S_REST_MARGIN",
+    "S_REST_TORQUE", "S_STOP_AT_FAILURE", "N_SETTINGS", "N_FIELDS", "N_REC",
 )  # fmt: skip
 
 
@@ -80,22 +90,14 @@ def _layout() -> dict[str, int]:
 
 #: every offset and size of the packed vectors, as the C file defines them
 LAYOUT = _layout()
-_P_PHI, _P_L1, _P_L2, _P_G = LAYOUT["P_PHI"], LAYOUT["P_L1"], LAYOUT["P_L2"], LAYOUT["P_G"]
-_P_ANKLE, _P_FR, _P_QR, _P_QR_W, _P_SGN_W = (LAYOUT[k] for k in ("P_ANKLE", "P_FR", "P_QR", "P_QR_W", "P_SGN_W"))
-_P_FLAGS, _P_LIMIT, _P_MASS, _P_H = LAYOUT["P_FLAGS"], LAYOUT["P_LIMIT"], LAYOUT["P_MASS"], LAYOUT["P_H"]
-_P_HEEL, _P_TOE = LAYOUT["P_HEEL"], LAYOUT["P_TOE"]
-N_PLANT = LAYOUT["N_PLANT"]
+N_PLANT, N_CTRL, N_PERT, N_SETTINGS = LAYOUT["N_PLANT"], LAYOUT["N_CTRL"], LAYOUT["N_PERT"], LAYOUT["N_SETTINGS"]
 #: controller codes
 CTRL_PASSIVE, CTRL_MBC, CTRL_LINEAR = LAYOUT["CTRL_PASSIVE"], LAYOUT["CTRL_MBC"], LAYOUT["CTRL_LINEAR"]
-_C_CODE, _C_GAINS, _C_PHI = LAYOUT["C_CODE"], LAYOUT["C_GAINS"], LAYOUT["C_PHI"]
-_C_L1, _C_L2, _C_G = LAYOUT["C_L1"], LAYOUT["C_L2"], LAYOUT["C_G"]
-N_CTRL = LAYOUT["N_CTRL"]
-_S_DT, _S_STEPS, _S_BAND, _S_DESTAB, _S_HYPER = (
-    LAYOUT[k] for k in ("S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER")
-)
-_S_EARLY, _S_REST_SPEED, _S_REST_MARGIN = LAYOUT["S_EARLY"], LAYOUT["S_REST_SPEED"], LAYOUT["S_REST_MARGIN"]
-_S_REST_TORQUE, _S_STOP_AT_FAILURE = LAYOUT["S_REST_TORQUE"], LAYOUT["S_STOP_AT_FAILURE"]
-N_SETTINGS = LAYOUT["N_SETTINGS"]
+#: at most this many pushes per run, and the longest delay in steps
+MAX_PUSHES = LAYOUT["MAX_PUSHES"]
+MAX_DELAY_STEPS = LAYOUT["DELAY_RING"] - 2
+#: how many cells this CPU advances at once (8 with AVX-512, 4 with AVX2, else 1)
+LANES = int(_lib.okr_lanes(8))
 
 #: columns of :func:`run_cells`' result
 CELL_FIELDS = (
@@ -110,10 +112,15 @@ CELL_FIELDS = (
     "n_samples",
     "stopped_step",
     "first_failure_step",
+    "final_dev_rad",
+    "final_speed_rad_s",
 )
 N_FIELDS = len(CELL_FIELDS)
-if LAYOUT["N_FIELDS"] != N_FIELDS:
-    raise RuntimeError("orthosis_cli.sim._kernel writes another result row: rebuild it")
+#: columns of :func:`run_trajectory`'s record: the state, the integrators, applied torques, qdd, ZMP, L
+REC_FIELDS: tuple[str, ...] = ("q1", "q2", "q3", "qd1", "qd2", "qd3", "z1", "z2", "z3", "u1", "u2", "u3")
+REC_FIELDS += ("qdd1", "qdd2", "qdd3", "zmp", "L")
+if LAYOUT["N_FIELDS"] != N_FIELDS or LAYOUT["N_REC"] != len(REC_FIELDS):
+    raise RuntimeError("orthosis_cli.sim._kernel writes other rows than this module reads: rebuild it")
 
 
 def pack_plant(plant: Plant) -> Array:
@@ -130,19 +137,19 @@ def pack_plant(plant: Plant) -> Array:
     ak = prm.ankle_stiffness
     fr = prm.friction
     o = plant.options
+    L = LAYOUT
     p = np.zeros(N_PLANT)
-    p[_P_PHI : _P_PHI + 6] = m.geometry.phi
-    p[_P_L1], p[_P_L2], p[_P_G] = m.geometry.l1, m.geometry.l2, m.geometry.g
-    p[_P_ANKLE : _P_ANKLE + 7] = (*ak.as_tuple(), m.ankle.theta_star)
-    p[_P_FR : _P_FR + 8] = fr.as_tuple()
-    p[_P_QR], p[_P_QR_W], p[_P_SGN_W] = (
-        a.ankle_damping_threshold_rad,
-        a.ankle_damping_switch_width_rad,
-        a.sign_smoothing_rad_per_s,
-    )
-    p[_P_FLAGS : _P_FLAGS + 5] = (o.ankle_stiffness, o.ankle_damping, o.viscous, o.coulomb, o.bias)
-    p[_P_LIMIT] = math.inf if o.torque_limit_nm is None else o.torque_limit_nm
-    p[_P_MASS], p[_P_H], p[_P_HEEL], p[_P_TOE] = a.supported_mass, a.ankle_height_m, a.support_heel_m, a.support_toe_m
+    p[L["P_PHI"] : L["P_PHI"] + 6] = m.geometry.phi
+    p[L["P_L1"]], p[L["P_L2"]], p[L["P_G"]] = m.geometry.l1, m.geometry.l2, m.geometry.g
+    p[L["P_ANKLE"] : L["P_ANKLE"] + 7] = (*ak.as_tuple(), m.ankle.theta_star)
+    p[L["P_FR"] : L["P_FR"] + 8] = fr.as_tuple()
+    p[L["P_QR"]] = a.ankle_damping_threshold_rad
+    p[L["P_QR_W"]] = a.ankle_damping_switch_width_rad
+    p[L["P_SGN_W"]] = a.sign_smoothing_rad_per_s
+    p[L["P_FLAGS"] : L["P_FLAGS"] + 5] = (o.ankle_stiffness, o.ankle_damping, o.viscous, o.coulomb, o.bias)
+    p[L["P_LIMIT"]] = math.inf if o.torque_limit_nm is None else o.torque_limit_nm
+    p[L["P_MASS"]], p[L["P_H"]] = a.supported_mass, a.ankle_height_m
+    p[L["P_HEEL"]], p[L["P_TOE"]] = a.support_heel_m, a.support_toe_m
     return p
 
 
@@ -154,25 +161,31 @@ def pack_controller(controller: Controller) -> Array:
     controller : Controller
         A momentum-based, linear (LQR or linearised MBC) or passive controller.
     """
+    L = LAYOUT
     c = np.zeros(N_CTRL)
+    c[L["C_ILIM"]] = math.inf
+    c[L["C_ULIM"]] = math.inf
+    g0 = L["C_GAINS"]
     if isinstance(controller, MomentumController):
-        c[_C_CODE] = CTRL_MBC
-        c[_C_GAINS : _C_GAINS + 8] = controller.gains.as_array()
+        c[L["C_CODE"]] = CTRL_MBC
+        c[g0 : g0 + 8] = controller.gains.as_array()
         _pack_controller_model(c, controller.model)
     elif isinstance(controller, LinearController):
-        c[_C_CODE] = CTRL_LINEAR
-        c[_C_GAINS : _C_GAINS + 6] = controller.P.ravel()
-        c[_C_GAINS + 6 : _C_GAINS + 12] = controller.D.ravel()
+        c[L["C_CODE"]] = CTRL_LINEAR
+        c[g0 : g0 + 6] = controller.P.ravel()
+        c[g0 + 6 : g0 + 12] = controller.D.ravel()
     elif isinstance(controller, PassiveController):
-        c[_C_CODE] = CTRL_PASSIVE
+        c[L["C_CODE"]] = CTRL_PASSIVE
     else:
         raise ConfigError(f"controller {getattr(controller, 'name', controller)!r}: not supported by the batch engine")
     return c
 
 
 def _pack_controller_model(c: Array, model: Model) -> None:
-    c[_C_PHI : _C_PHI + 6] = model.geometry.phi
-    c[_C_L1], c[_C_L2], c[_C_G] = model.geometry.l1, model.geometry.l2, model.geometry.g
+    L = LAYOUT
+    c[L["C_PHI"] : L["C_PHI"] + 6] = model.geometry.phi
+    c[L["C_L1"]], c[L["C_L2"]], c[L["C_G"]] = model.geometry.l1, model.geometry.l2, model.geometry.g
+    c[L["C_ANKLE"] : L["C_ANKLE"] + 7] = (*model.params.ankle_stiffness.as_tuple(), model.ankle.theta_star)
 
 
 def pack(plant: Plant, controller: Controller) -> tuple[Array, Array]:
@@ -220,11 +233,66 @@ def settings(
         Stop a cell at its first failure (hyperextension, ZMP exit or destabilisation): its
         outcome is then a failure, though not which one if more would have followed.
     """
+    L = LAYOUT
     s = np.zeros(N_SETTINGS)
-    s[_S_DT], s[_S_STEPS], s[_S_BAND], s[_S_DESTAB], s[_S_HYPER] = dt, n_steps, band_rad, destab_rad, hyper_rad
-    s[_S_EARLY], s[_S_REST_SPEED], s[_S_REST_MARGIN] = early_stop, rest_speed, rest_margin_rad
-    s[_S_REST_TORQUE], s[_S_STOP_AT_FAILURE] = rest_torque_margin, stop_at_failure
+    s[L["S_DT"]], s[L["S_STEPS"]], s[L["S_BAND"]] = dt, n_steps, band_rad
+    s[L["S_DESTAB"]], s[L["S_HYPER"]] = destab_rad, hyper_rad
+    s[L["S_EARLY"]], s[L["S_REST_SPEED"]], s[L["S_REST_MARGIN"]] = early_stop, rest_speed, rest_margin_rad
+    s[L["S_REST_TORQUE"]], s[L["S_STOP_AT_FAILURE"]] = rest_torque_margin, stop_at_failure
     return s
+
+
+def perturbation(
+    *,
+    seed: int = 0,
+    noise_q_rad: float = 0.0,
+    noise_qd_rad_s: float = 0.0,
+    noise_u_nm: float = 0.0,
+    lag: float = 1.0,
+    delay_steps: int = 0,
+    pushes: tuple[tuple[int, float, float, float], ...] = (),
+) -> Array:
+    """A perturbation of a run as the kernel's vector; the defaults are none (the nominal run, bit for bit).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the noise (a counter-based hash of seed, step and channel: the same draws on any thread).
+    noise_q_rad, noise_qd_rad_s : float
+        Standard deviation of the Gaussian noise on the angles and speeds the controller sees, drawn
+        once per step.
+    noise_u_nm : float
+        Standard deviation of the Gaussian noise on the applied actuator torques, once per step.
+    lag : float
+        ``k`` of the actuators' first-order lag, ``u <- u + k (u_cmd - u)`` per step (the command is
+        taken at each step and held); 1 is no lag (the continuous law).
+    delay_steps : int
+        The controller sees the state this many steps ago (interpolated within a step).
+    pushes : tuple of (joint, start_s, width_s, torque_nm)
+        Torque pulses on joints 0 (ankle), 1 (knee) or 2 (hip), at most :data:`MAX_PUSHES`.
+    """
+    L = LAYOUT
+    if not 0.0 < lag <= 1.0:
+        raise ValueError(f"lag must be in (0, 1], got {lag}")
+    if not 0 <= delay_steps <= MAX_DELAY_STEPS:
+        raise ValueError(f"delay_steps must be in [0, {MAX_DELAY_STEPS}], got {delay_steps}")
+    if len(pushes) > MAX_PUSHES:
+        raise ValueError(f"at most {MAX_PUSHES} pushes, got {len(pushes)}")
+    if not 0 <= seed < 2**53:
+        raise ValueError(f"seed must be in [0, 2^53), got {seed}")
+    r = np.zeros(N_PERT)
+    r[L["R_SEED"]] = seed
+    r[L["R_NOISE_Q"]], r[L["R_NOISE_QD"]], r[L["R_NOISE_U"]] = noise_q_rad, noise_qd_rad_s, noise_u_nm
+    r[L["R_LAG"]] = lag
+    r[L["R_DELAY"]] = delay_steps
+    r[L["R_NPUSH"]] = len(pushes)
+    for i, (joint, start, width, torque) in enumerate(pushes):
+        r[L["R_PUSH"] + 4 * i : L["R_PUSH"] + 4 * i + 4] = (joint, start, width, torque)
+    return r
+
+
+#: no perturbation: the nominal run
+NO_PERTURBATION = perturbation()
 
 
 def _as_f64(a: ArrayLike) -> Array:
@@ -300,10 +368,20 @@ def step_held(X: ArrayLike, P: ArrayLike, U: ArrayLike, h: float) -> Array:
     return Xn
 
 
-def run_trajectory(x0: ArrayLike, p: ArrayLike, c: ArrayLike, dt: float, n_steps: int, every: int) -> Array:
-    """States of one closed-loop run, RK4 at ``dt``, every ``every``-th step: (n_steps // every + 1, 6).
+def run_trajectory(
+    x0: ArrayLike,
+    p: ArrayLike,
+    c: ArrayLike,
+    dt: float,
+    n_steps: int,
+    every: int,
+    r: ArrayLike | None = None,
+) -> Array:
+    """One closed-loop run, RK4 at ``dt``, recorded every ``every``-th step: (n_steps // every + 1, 17).
 
-    The same steps as :func:`~orthosis_cli.sim.integrate.rk4` on the numpy closed loop.
+    Columns :data:`REC_FIELDS`: the state, the integrator states, the applied torques [u1, u2, u3],
+    the accelerations, the ZMP and L.  The steps are those of :func:`~orthosis_cli.sim.integrate.rk4`
+    on the numpy closed loop.
 
     Parameters
     ----------
@@ -316,38 +394,58 @@ def run_trajectory(x0: ArrayLike, p: ArrayLike, c: ArrayLike, dt: float, n_steps
     n_steps : int
         Steps to run.
     every : int
-        Keep every ``every``-th state (the first is ``x0``).
+        Record every ``every``-th step (the first row is the start).
+    r : array_like, optional
+        A :func:`perturbation` (default: none).
     """
     if every < 1 or n_steps < 0:
         raise ValueError(f"run_trajectory: every >= 1 and n_steps >= 0, got {every}, {n_steps}")
-    out = np.empty((n_steps // every + 1, 6))
-    _lib.okr_run_trajectory(_as_f64(x0), _as_f64(p), _as_f64(c), float(dt), int(n_steps), int(every), out)
-    return out
+    rec = np.empty((n_steps // every + 1, len(REC_FIELDS)))
+    res = np.empty(N_FIELDS)
+    s = settings(float(dt), int(n_steps), math.inf, math.inf, math.inf)
+    rr = NO_PERTURBATION if r is None else _as_f64(r)
+    _lib.okr_run_trajectory(_as_f64(x0), _as_f64(p), _as_f64(c), rr, s, int(every), rec, res)
+    return rec
 
 
-def run_cells(X0: ArrayLike, P: ArrayLike, C: ArrayLike, pi: ArrayLike, ci: ArrayLike, s: ArrayLike) -> Array:
+def run_cells(
+    X0: ArrayLike,
+    P: ArrayLike,
+    C: ArrayLike,
+    pi: ArrayLike,
+    ci: ArrayLike,
+    s: ArrayLike,
+    R: ArrayLike | None = None,
+    ri: ArrayLike | None = None,
+    *,
+    lanes: int | None = None,
+) -> Array:
     """RK4 at fixed ``dt`` for each initial state in X0 (N, 6), metrics streamed at every step.
 
-    Cell ``i`` runs the plant ``P[pi[i]]`` under the controller ``C[ci[i]]`` with the
-    settings ``s`` (:func:`settings`).  Samples are taken at t_k = k dt, k = 0..n_steps,
-    as ``simulate`` does with a 1/dt output rate.  Per cell, the result row holds (see
-    :data:`CELL_FIELDS`): peak |u2|, |u3| (saturated), max q2, max |q - q0| over joints,
-    ZMP min and max, number of samples outside the support region, index of the last
-    sample outside the settling band (-1 if none), the number of samples taken, the step
-    at which the cell stopped and the sample of its first failure (-1 if none).
+    Cell ``i`` runs the plant ``P[pi[i]]`` under the controller ``C[ci[i]]`` and the
+    perturbation ``R[ri[i]]`` with the settings ``s`` (:func:`settings`).  Samples are
+    taken at t_k = k dt, k = 0..n_steps, as ``simulate`` does with a 1/dt output rate.
+    Per cell, the result row holds (see :data:`CELL_FIELDS`): peak |u2|, |u3| (applied),
+    max q2, max |q - q0| over joints, ZMP min and max, number of samples outside the
+    support region, index of the last sample outside the settling band (-1 if none), the
+    number of samples taken, the step at which the cell stopped, the sample of its first
+    failure (-1 if none), and the deviation and speed at its last sample.
 
     With ``early_stop`` a cell stops when its outcome is decided:
 
     * destabilised (a joint beyond ``destab_rad`` of upright): final;
-    * settled at rest: every joint within ``band_rad - rest_margin_rad`` of upright,
-      every speed below ``rest_speed``, the knee not hyperextended beyond
-      ``hyper_rad - rest_margin_rad``, both torques ``rest_torque_margin`` below
-      their peaks and the ZMP inside the support region.  From there the motion
-      left is a slow creep towards the friction/bias equilibrium, which cannot
-      leave the band, raise a peak or move the ZMP out; the viability tests pin
-      this against full-length tight-tolerance integration.
+    * settled at rest (a law without integral action only): every joint within
+      ``band_rad - rest_margin_rad`` of upright, every speed below ``rest_speed``, the
+      knee not hyperextended beyond ``hyper_rad - rest_margin_rad``, both torques
+      ``rest_torque_margin`` below their peaks and the ZMP inside the support region.
+      From there the motion left is a slow creep towards the friction/bias equilibrium,
+      which cannot leave the band, raise a peak or move the ZMP out; the viability tests
+      pin this against full-length tight-tolerance integration.
 
     With ``stop_at_failure`` a cell also stops at its first failure.
+
+    Cells advance ``lanes`` at a time (default :data:`LANES`), in blocks padded to full
+    width, so a cell's result does not depend on the batch it ran in.
 
     Parameters
     ----------
@@ -359,17 +457,27 @@ def run_cells(X0: ArrayLike, P: ArrayLike, C: ArrayLike, pi: ArrayLike, ci: Arra
         Each cell's plant and controller row (N,), integers.
     s : array_like
         The settings vector.
+    R : array_like, optional
+        Perturbations (n_r, N_PERT); default: none.
+    ri : array_like, optional
+        Each cell's perturbation row (default: row 0).
+    lanes : int, optional
+        1, 4 or 8 (at most :data:`LANES`).
     """
     X0a = _as_f64(X0).reshape(-1, 6)
     Pa = _as_f64(P).reshape(-1, N_PLANT)
     Ca = _as_f64(C).reshape(-1, N_CTRL)
+    Ra = NO_PERTURBATION[None, :] if R is None else _as_f64(R).reshape(-1, N_PERT)
+    n = X0a.shape[0]
     pia = np.ascontiguousarray(pi, dtype=np.int64)
     cia = np.ascontiguousarray(ci, dtype=np.int64)
-    n = X0a.shape[0]
-    if pia.shape != (n,) or cia.shape != (n,):
-        raise ValueError(f"run_cells: one plant and one controller index per cell, got {pia.shape}, {cia.shape}")
-    if n and (pia.min() < 0 or pia.max() >= Pa.shape[0] or cia.min() < 0 or cia.max() >= Ca.shape[0]):
-        raise ValueError("run_cells: a plant or controller index is out of range")
+    ria = np.zeros(n, dtype=np.int64) if ri is None else np.ascontiguousarray(ri, dtype=np.int64)
+    if pia.shape != (n,) or cia.shape != (n,) or ria.shape != (n,):
+        raise ValueError(f"run_cells: one index per cell, got {pia.shape}, {cia.shape}, {ria.shape} for {n}")
+    for name, idx, rows in (("plant", pia, Pa), ("controller", cia, Ca), ("perturbation", ria, Ra)):
+        if n and (idx.min() < 0 or idx.max() >= rows.shape[0]):
+            raise ValueError(f"run_cells: a {name} index is out of range")
+    width = LANES if lanes is None else int(_lib.okr_lanes(int(lanes)))
     res = np.empty((n, N_FIELDS))
-    _lib.okr_run_cells(n, X0a, Pa, Ca, pia, cia, _as_f64(s), res)
+    _lib.okr_run_cells(n, X0a, Pa, Ca, Ra, pia, cia, ria, _as_f64(s), res, width)
     return res

@@ -158,7 +158,7 @@ def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
         every = round(1.0 / (s.sample_rate_hz * s.dt_s))
         n_steps = (len(t) - 1) * every
         p, c = kernel.pack(loop.plant, loop.controller)
-        return np.asarray(kernel.run_trajectory(np.asarray(x0, dtype=float), p, c, s.dt_s, n_steps, every))
+        return kernel.run_trajectory(np.asarray(x0, dtype=float), p, c, s.dt_s, n_steps, every)[:, :6]
     from scipy.integrate import solve_ivp
 
     sol = solve_ivp(loop.rhs, (0.0, float(t[-1])), x0, method=s.method, t_eval=t, rtol=s.rtol, atol=s.atol)

@@ -285,6 +285,8 @@ def reference_cells(
                 float(len(t)),
                 float(cfg.n_steps),
                 float(failed[0]) if failed.size else -1.0,
+                float(dev[-1]),
+                float(np.abs(X[-1, 3:]).max()),
             ]
         )
     raw = np.array(rows, dtype=float).reshape(-1, kernel.N_FIELDS)
