@@ -65,6 +65,11 @@ KINDS: dict[str, Kind] = {
         "orthosis_cli.control.synthesis:read_synthesis",
         "SynthesisArtefact",
     ),
+    artefacts.DESIGN_KIND: Kind(
+        "controller designed on the nonlinear plant (viability objective), with its search",
+        "orthosis_cli.design.artefact:read_design",
+        "DesignArtefact",
+    ),
     artefacts.TRAJECTORY_KIND: Kind(
         "closed-loop simulation", "orthosis_cli.sim.simulate:read_trajectory", "Trajectory"
     ),

@@ -31,7 +31,7 @@ class ProgressBar:
             self._progress.__enter__()
         return self
 
-    def update(self, done: int, total: int, **fields: str) -> None:
+    def update(self, done: int, total: int | None, **fields: str) -> None:
         """Show ``done`` of ``total`` and new values of the text columns (nothing off a terminal)."""
         if self._progress is None:
             return

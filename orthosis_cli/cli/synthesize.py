@@ -15,17 +15,36 @@ from orthosis_cli.cli.options import (
     ModelOpt,
     OutOpt,
     OverwriteOpt,
+    PlotOpt,
     SeedOpt,
     SetOpt,
     WorkersOpt,
     cli_errors,
     finish,
     overrides,
+    progress,
 )
 from orthosis_cli.cli.progress import ProgressBar
 
 TypeOpt = Annotated[
-    Literal["mbc", "lqr"], typer.Option("--type", "-t", help="mbc (Eq. 15, annealing) or lqr (Eq. 24, quasi-Newton).")
+    Literal["mbc", "lqr", "linear"],
+    typer.Option(
+        "--type",
+        "-t",
+        help="mbc (Eq. 15), lqr (Eq. 24 weights) or, with --objective viability, linear (P and D directly).",
+    ),
+]
+ObjectiveOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--objective",
+        help="pole-placement (Eq. 18-19 on the linearised loop; the default) or viability (CMA-ES on the "
+        "nonlinear, torque-limited plant). Default: the config's objective.",
+    ),
+]
+StartOpt = Annotated[
+    Optional[Path],
+    typer.Option("--start", help="Viability design: start from these gains (or a synthesis artefact's LQR weights)."),
 ]
 YamlOutOpt = Annotated[
     Optional[Path],
@@ -43,18 +62,24 @@ def main(
     workers: WorkersOpt = None,
     dask: DaskOpt = None,
     yaml_out: YamlOutOpt = None,
+    objective: ObjectiveOpt = None,
+    start: StartOpt = None,
+    plot: PlotOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
-    """Gains minimising Eq. 18-19 from many feasible starts; writes every start and the chosen gains."""
+    """Gains by pole placement (Eq. 18-19, many starts) or designed on the nonlinear plant (--objective viability)."""
     with cli_errors(debug):
         from orthosis_cli.jobs import synthesize
 
-        with ProgressBar("synthesize", {"best J": "-"}) as bar:
+        with ProgressBar("synthesize", {"best": "-"}) as bar:
 
             def on_start(done: int, total: int, best: float) -> None:
-                bar.update(done, total, **{"best J": f"{best:.4g}"})
+                bar.update(done, total, best=f"J {best:.4g}")
+
+            def on_generation(stage: str, generation: int, best: float, sigma: float) -> None:
+                bar.update(generation, None, best=f"{stage}: score {best:.4f}, sigma {sigma:.3g}")
 
             res = synthesize.run(
                 model,
@@ -66,7 +91,12 @@ def main(
                 workers=workers,
                 dask=dask,
                 yaml_out=yaml_out,
+                objective=objective,
+                start=start,
+                plot=plot,
                 overwrite=overwrite,
                 progress=on_start,
+                design_progress=on_generation,
+                notify=progress,
             )
         finish(res, json_)

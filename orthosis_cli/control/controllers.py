@@ -229,7 +229,8 @@ def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> 
     """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis)."""
 
     p = Path(path)
-    data = artefacts.read_body(p, (artefacts.CONTROLLER_KIND, artefacts.SYNTHESIS_KIND), "spec_yaml")
+    kinds = (artefacts.CONTROLLER_KIND, artefacts.SYNTHESIS_KIND, artefacts.DESIGN_KIND)
+    data = artefacts.read_body(p, kinds, "spec_yaml")
     data = config.apply_overrides(data, overrides, str(p))
     return config.from_mapping(ControllerSpec, data, str(p))
 

@@ -367,6 +367,9 @@ class SynthesisArtefact:
     #: per start and screen run: outcome (codes of outcome_names), peaks, settling, ZMP, passed; None if unscreened
     screen: dict[str, Any] | None
     attrs: dict[str, Any]
+    #: LQR only: the chosen weights
+    Q: Array | None = None
+    R: Array | None = None
 
 
 def read_synthesis(path: str | Path) -> SynthesisArtefact:
@@ -403,6 +406,8 @@ def read_synthesis(path: str | Path) -> SynthesisArtefact:
                 starts=starts,
                 screen=screen,
                 attrs=attrs,
+                Q=g["Q"][()] if "Q" in g else None,
+                R=g["R"][()] if "R" in g else None,
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: synthesis artefact lacks {exc}") from None

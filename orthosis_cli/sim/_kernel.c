@@ -72,7 +72,8 @@
 #define S_REST_MARGIN 7
 #define S_REST_TORQUE 8
 #define S_STOP_AT_FAILURE 9
-#define N_SETTINGS 10
+#define S_FAIL_TORQUE 10 /* an applied torque above this counts as a failure (inf: none) */
+#define N_SETTINGS 11
 
 /* -- the result row of okr_run_cells, and the recorded row of okr_run_trajectory --------------------- */
 #define N_FIELDS 13
@@ -87,7 +88,7 @@ static const int64_t LAYOUT[] = {
     C_KNU,    C_FOOT_IN_MOMENTUM, C_ANKLE, N_CTRL,   MAX_PUSHES,    R_SEED,        R_NOISE_Q,
     R_NOISE_QD, R_NOISE_U, R_LAG,      R_DELAY,      R_NPUSH,       R_PUSH,        N_PERT,
     DELAY_RING, S_DT,     S_STEPS,     S_BAND,       S_DESTAB,      S_HYPER,       S_EARLY,
-    S_REST_SPEED, S_REST_MARGIN, S_REST_TORQUE, S_STOP_AT_FAILURE, N_SETTINGS, N_FIELDS, N_REC,
+    S_REST_SPEED, S_REST_MARGIN, S_REST_TORQUE, S_STOP_AT_FAILURE, S_FAIL_TORQUE, N_SETTINGS, N_FIELDS, N_REC,
 };
 
 int64_t okr_layout(int64_t *out, int64_t n) {

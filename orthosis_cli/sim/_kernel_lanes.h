@@ -371,6 +371,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
     double band = s[S_BAND], destab = s[S_DESTAB], hyper = s[S_HYPER];
     int early_stop = s[S_EARLY] != 0.0, stop_at_failure = s[S_STOP_AT_FAILURE] != 0.0;
     double rest_speed = s[S_REST_SPEED], rest_margin = s[S_REST_MARGIN], rest_torque = s[S_REST_TORQUE];
+    double fail_torque = s[S_FAIL_TORQUE];
     double h2 = 0.5 * dt;
     static __thread FN(Block) B; /* per thread: the delay ring is large */
     int delayed = 0, noisy = 0, lagged = 0, pushed = 0, integrating = 0, can_rest[W];
@@ -466,7 +467,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
             ns[l]++;
             fdev[l] = dev;
             fspeed[l] = speed;
-            int failed = q2 >= hyper || !inside || dev > destab;
+            int failed = q2 >= hyper || !inside || dev > destab || au2 > fail_torque || au3 > fail_torque;
             if (failed && first_fail[l] < 0) first_fail[l] = step;
             if (step == n_steps) continue;
             int stop = stop_at_failure && failed;

@@ -76,7 +76,7 @@ LAYOUT_NAMES = (
     "C_L1", "C_L2", "C_G", "C_KI", "C_ILIM", "C_ULIM", "C_KNU", "C_FOOT_IN_MOMENTUM", "C_ANKLE", "N_CTRL",
     "MAX_PUSHES", "R_SEED", "R_NOISE_Q", "R_NOISE_QD", "R_NOISE_U", "R_LAG", "R_DELAY", "R_NPUSH", "R_PUSH", "N_PERT",
     "DELAY_RING", "S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER", "S_EARLY", "S_REST_SPEED", "S_REST_MARGIN",
-    "S_REST_TORQUE", "S_STOP_AT_FAILURE", "N_SETTINGS", "N_FIELDS", "N_REC",
+    "S_REST_TORQUE", "S_STOP_AT_FAILURE", "S_FAIL_TORQUE", "N_SETTINGS", "N_FIELDS", "N_REC",
 )  # fmt: skip
 
 
@@ -213,6 +213,7 @@ def settings(
     rest_margin_rad: float = 0.0,
     rest_torque_margin: float = 0.0,
     stop_at_failure: bool = False,
+    fail_torque_nm: float = math.inf,
 ) -> Array:
     """The engine's settings vector for :func:`run_cells`.
 
@@ -232,6 +233,9 @@ def settings(
     stop_at_failure : bool
         Stop a cell at its first failure (hyperextension, ZMP exit or destabilisation): its
         outcome is then a failure, though not which one if more would have followed.
+    fail_torque_nm : float
+        An applied actuator torque above this also counts as a failure (for
+        ``first_failure_step`` and ``stop_at_failure``).
     """
     L = LAYOUT
     s = np.zeros(N_SETTINGS)
@@ -239,6 +243,7 @@ def settings(
     s[L["S_DESTAB"]], s[L["S_HYPER"]] = destab_rad, hyper_rad
     s[L["S_EARLY"]], s[L["S_REST_SPEED"]], s[L["S_REST_MARGIN"]] = early_stop, rest_speed, rest_margin_rad
     s[L["S_REST_TORQUE"]], s[L["S_STOP_AT_FAILURE"]] = rest_torque_margin, stop_at_failure
+    s[L["S_FAIL_TORQUE"]] = fail_torque_nm
     return s
 
 
