@@ -76,6 +76,11 @@ KINDS: dict[str, Kind] = {
     artefacts.VIABILITY_KIND: Kind(
         "viability map over initial conditions", "orthosis_cli.sim.viability_store:read_map", "ViabilityMap"
     ),
+    artefacts.ROBUSTNESS_KIND: Kind(
+        "robustness of a controller: one score per criterion of model error, noise, delay and pushes",
+        "orthosis_cli.sim.robustness_store:read",
+        "RobustnessArtefact",
+    ),
     artefacts.RIG_RUN_KIND: Kind("run of the virtual rig", "orthosis_cli.rig.recorder:read_run", "RigRun"),
     artefacts.DATASET_KIND: Kind(
         "identification dataset (ankle-load, shank-release or thigh-torso-excitation)",

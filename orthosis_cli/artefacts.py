@@ -45,6 +45,7 @@ SYNTHESIS_KIND = "orthosis/synthesis"
 DESIGN_KIND = "orthosis/design"
 TRAJECTORY_KIND = "orthosis/trajectory"
 VIABILITY_KIND = "orthosis/viability"
+ROBUSTNESS_KIND = "orthosis/robustness"
 RIG_RUN_KIND = "orthosis/rig-run"
 DATASET_KIND = "orthosis/dataset"
 

@@ -32,6 +32,11 @@ def one_of_each(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     _invoke(["viability", "--model", model, "--controller", mbc, "--out", str(d / "map.h5"), "--workers", "1", *small])
     synth = ["synthesize", "--model", model, "--type", "mbc", "--out", str(d / "synth.h5"), "--workers", "1"]
     _invoke([*synth, "--set", "starts=2", "--set", "annealing.maxiter=5", "--set", "screen.duration_s=0.2"])
+    des = ["synthesize", "--model", model, "--type", "linear", "--objective", "viability", "--out", str(d / "des.h5")]
+    des += ["--set", "grid.knee_points=2", "--set", "grid.hip_points=2", "--set", "cma.popsize=3"]
+    _invoke([*des, "--set", "cma.max_generations=1", "--set", "pareto.enabled=false", "--workers", "1"])
+    rob = ["robustness", "--model", model, "--controller", mbc, "--out", str(d / "rob.h5"), "--set", "only=[lag]"]
+    _invoke([*rob, "--set", "criteria.lag.levels=2", "--set", "duration_s=0.2"])
     rig = ["run-rig", "--model", model, "--controller", mbc, "-e", "crouch-to-stand", "--out", str(d / "run.h5")]
     _invoke([*rig, "--set", "experiments.crouch_to_stand.duration_s=0.2", "--set", "truth.ideal=true"])
     ident = ["identify-ankle", "--data", str(ROOT / "datasets" / "ankle_load.h5")]
@@ -43,6 +48,8 @@ def one_of_each(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         artefacts.SHANK_PARAMS_KIND: paper / "shank.yaml",
         artefacts.THIGH_TORSO_PARAMS_KIND: paper / "thigh_torso.yaml",
         artefacts.SYNTHESIS_KIND: d / "synth.h5",
+        artefacts.DESIGN_KIND: d / "des.h5",
+        artefacts.ROBUSTNESS_KIND: d / "rob.h5",
         artefacts.TRAJECTORY_KIND: d / "traj.h5",
         artefacts.VIABILITY_KIND: d / "map.h5",
         artefacts.RIG_RUN_KIND: d / "run.h5",

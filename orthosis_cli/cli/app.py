@@ -18,6 +18,7 @@ from orthosis_cli.cli import (
     noise_sweep,
     report,
     rig_serve,
+    robustness,
     run_rig,
     simulate,
     synthesize,
@@ -62,6 +63,7 @@ app.command("simulate")(simulate.main)
 app.command("viability")(viability.main)
 app.command("merge")(merge.main)
 app.command("synthesize")(synthesize.main)
+app.command("robustness")(robustness.main)
 app.command("report")(report.main)
 app.command("noise-sweep")(noise_sweep.main)
 

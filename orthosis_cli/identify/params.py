@@ -169,3 +169,18 @@ class AssembleConfig:
     links: Links = Links(shank_length_m=0.300, thigh_length_m=0.301, trunk_length_m=0.472)
     assumptions: Assumptions = Assumptions()
     description: str = ""
+
+
+def read_params_values(path: str | Path, kind: str) -> list[float]:
+    """The estimated parameters of an identify artefact, in the order of its class's fields.
+
+    Parameters
+    ----------
+    path : str or Path
+        An ``identify-*`` artefact (or a hand-written parameter YAML).
+    kind : str
+        Its kind (``orthosis/ankle-params``, ``orthosis/shank-params`` or ``orthosis/thigh-torso-params``).
+    """
+    cls: Any = {v: k for k, v in PARAM_KINDS.items()}[kind]
+    p: Any = read_params(cls, path)
+    return [float(getattr(p, f.name)) for f in dataclasses.fields(p) if f.name not in _NOT_PARAMETERS]
