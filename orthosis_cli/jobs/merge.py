@@ -13,7 +13,7 @@ from orthosis_cli.sim import viability_store as vs
 
 
 def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: bool = False) -> JobResult:
-    """Merge the shards of one viability map; refuses shards of different grids, configs, models or controllers.
+    """Merge the shards of one viability map (or robustness run); refuses shards of different runs.
 
     Parameters
     ----------
@@ -27,6 +27,10 @@ def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: 
         Replace existing outputs.
     """
     artefacts.check_outputs(overwrite, out, plot)
+    if shards and artefacts.artefact_kind(Path(shards[0])) == artefacts.ROBUSTNESS_KIND:
+        from orthosis_cli.jobs import robustness
+
+        return robustness.merge(shards, out, plot, overwrite)
     prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
     res = vs.merge(shards, out, prov, overwrite)
     if plot is not None:

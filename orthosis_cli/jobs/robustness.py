@@ -204,11 +204,11 @@ def run(
         "horizon_s": cfg.duration_s,
         "final_band_deg": cfg.thresholds.settle_band_deg,
     }
+    attrs["n_map_tasks"] = len(map_tasks)
+    res = finish(tasks, len(map_tasks), X0.shape[0], index, raw, chunk_done, cfg, map_ok, knee_ax, hip_ax)
     if map_shape is not None:
         assert knee_ax is not None and hip_ax is not None
-        attrs["map_shape"] = list(map_shape)
-        attrs["map_cells"] = int(map_ok.sum())
-    res = finish(tasks, map_tasks, X0.shape[0], index, raw, chunk_done, attrs, m, cfg, map_ok, knee_ax, hip_ax)
+        res.map_layout = (knee_ax, hip_ax, map_ok)
     prov = artefacts.Provenance.for_inputs(
         artefacts.ROBUSTNESS_KIND,
         [model, controller, config, ankle, shank, thigh_torso],
@@ -226,14 +226,12 @@ def run(
 
 
 def finish(
-    tasks: list[rb.Task],
-    map_tasks: list[rb.Task],
+    tasks: Sequence[rb.Task],
+    n_map_tasks: int,
     n_cells: int,
     index: Any,
     raw: Any,
     chunk_done: Any,
-    attrs: dict[str, Any],
-    model: Model,
     cfg: rb.RobustnessConfig,
     map_ok: Any,
     knee_ax: Any,
@@ -243,18 +241,16 @@ def finish(
 
     Parameters
     ----------
-    tasks, map_tasks : list of Task
-        The criteria's tasks and the map's draws.
+    tasks : sequence of Task
+        The criteria's tasks.
+    n_map_tasks : int
+        The map's model draws (their rows follow the criteria's).
     n_cells : int
         Cells per criteria task.
     index, raw : ndarray
         The rows computed and their kernel results.
     chunk_done : ndarray
         Which chunks were computed.
-    attrs : dict
-        The run's identity.
-    model : Model
-        The model (its support region).
     cfg : RobustnessConfig
         The thresholds.
     map_ok : ndarray
@@ -262,20 +258,19 @@ def finish(
     knee_ax, hip_ax : ndarray
         The map's axes.
     """
-    res = store.RobustnessResult(tasks, None, {}, math.nan, index, raw, chunk_done)
+    res = store.RobustnessResult(list(tasks), None, {}, math.nan, index, raw, chunk_done)
     if not bool(np.all(chunk_done)):
         return res
-    a = model.params.assumptions
     order = np.argsort(index)
-    ok = rb.success(raw[order], cfg, a.support_heel_m, a.support_toe_m)
+    ok = rb.success(raw[order], cfg)
     n_crit = len(tasks) * n_cells
     per_task = ok[:n_crit].reshape(len(tasks), n_cells).mean(axis=1) if tasks else np.zeros(0)
     res.task_success = per_task
     res.scores = rb.score_criteria(tasks, per_task, [c for c in rb.CRITERIA if any(t.criterion == c for t in tasks)])
     res.overall = rb.overall(res.scores)
-    if map_tasks:
+    if n_map_tasks:
         n_map = int(np.count_nonzero(map_ok))
-        pv = ok[n_crit:].reshape(len(map_tasks), n_map).mean(axis=0)
+        pv = ok[n_crit:].reshape(n_map_tasks, n_map).mean(axis=0)
         full = np.full(map_ok.shape, np.nan)
         full[map_ok] = pv
         res.map_knee_deg, res.map_hip_deg = knee_ax, hip_ax
@@ -326,3 +321,45 @@ def lines_of(summary: dict[str, Any]) -> list[str]:
         lines.append(f"robust map: mean P(viable) {100 * summary['map_mean_p_viable']:.1f} %")
     lines.append(f"wrote {summary['out']}")
     return lines
+
+
+def merge(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: bool = False) -> JobResult:
+    """Combine the shards of one robustness run into the artefact one run would have written.
+
+    Parameters
+    ----------
+    shards : sequence of Path
+        Every shard (``--shard K/N``) of the run.
+    out : Path
+        The merged artefact.
+    plot : Path, optional
+        The bar chart.
+    overwrite : bool
+        Replace existing outputs.
+    """
+    import yaml
+
+    from orthosis_cli.config import from_mapping
+
+    parts = [store.read_shard(Path(p)) for p in shards]
+    attrs, raw = store.combine_shards(parts)
+    cfg = from_mapping(rb.RobustnessConfig, yaml.safe_load(str(attrs.get("config", ""))) or {}, str(shards[0]))
+    tasks, layout = store.read_task_meta(parts[0].path)
+    index = np.arange(raw.shape[0])
+    done = np.ones(int(attrs["n_chunks"]), dtype=bool)
+    knee_ax, hip_ax, map_ok = layout if layout is not None else (None, None, np.zeros(0, dtype=bool))
+    res = finish(
+        tasks, int(attrs["n_map_tasks"]), int(attrs["n_cells"]), index, raw, done, cfg, map_ok, knee_ax, hip_ax
+    )
+    res.map_layout = layout
+    header = ("kind", "schema_version", "created", "tool_version", "inputs", "config", "complete", "overall_score")
+    keep = {k: v for k, v in attrs.items() if k not in header}
+    keep["shard"] = "1/1"
+    prov = artefacts.Provenance.for_inputs(artefacts.ROBUSTNESS_KIND, list(shards), str(attrs.get("config", "")))
+    store.write(out, res, prov, keep, overwrite)
+    if plot is not None:
+        from orthosis_cli.plots.robustness import robustness_figure
+
+        robustness_figure({"controller": res}, plot)
+    summary = summarise(res, out, keep)
+    return JobResult(summary=summary, lines=lines_of(summary))

@@ -77,7 +77,7 @@
 
 /* -- the result row of okr_run_cells, and the recorded row of okr_run_trajectory --------------------- */
 #define N_FIELDS 13
-#define N_REC 17
+#define N_REC 19
 
 /* the layout, for kernel.py: keep the order of LAYOUT_NAMES there */
 static const int64_t LAYOUT[] = {
@@ -192,7 +192,7 @@ static void lanes1(Lanes_w1 *L, const double *p, const double *c, const double *
     for (int j = 0; j < N_PERT; j++) L->r[j][0] = r[j];
 }
 
-/* one run, recorded every `every`-th step: rows of N_REC (x 6, z 3, u1 u2 u3, qdd 3, ZMP, L) */
+/* one run, recorded every `every`-th step: rows of N_REC (x 6, z 3, u1 u2 u3, qdd 3, ZMP, L, u2 u3 commanded) */
 void okr_run_trajectory(const double *x0, const double *p, const double *c, const double *r, const double *s,
                         int64_t every, double *rec, double *res) {
     Lanes_w1 L;

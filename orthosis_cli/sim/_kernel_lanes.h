@@ -294,13 +294,19 @@ static inline void FN(measured)(const FN(Block) * B, const FN(Lanes) * L, const 
 /* the closed loop's rates at x (and z) at time t: k = [qdot, qdd], kz = zdot; the sample's outputs in a */
 static inline FN(Accel)
     FN(stage)(const FN(Block) * B, const FN(Lanes) * L, const VD *x, const VD *z, int64_t step, double s, double dt,
-              int delayed, int noisy, int lagged, int pushed, int integrating, VD *k, VD *kz, FN(Trig) * tout) {
+              int delayed, int noisy, int lagged, int pushed, int integrating, VD *k, VD *kz, FN(Trig) * tout,
+              VD *cmd) {
     FN(Trig) t = FN(trig)(x);
     VD xm[6];
     FN(measured)(B, L, x, step, s, dt, delayed, noisy, xm);
     FN(Trig) tm = (delayed || noisy) ? FN(trig)(xm) : t;
     VD u2, u3;
     FN(control)(xm, &tm, z, L, &u2, &u3);
+    VD uc2 = u2, uc3 = u3;
+    if (cmd) {
+        cmd[0] = u2;
+        cmd[1] = u3;
+    }
     if (lagged) {
         /* a lagging lane's actuators apply their lagged torques, held over the step */
         VL on = L->r[R_LAG] < 1.0;
@@ -323,7 +329,7 @@ static inline FN(Accel)
     if (integrating) {
         /* clamping anti-windup: the integrators hold while either command is at the controller's limit */
         VD ul = L->c[C_ULIM];
-        VL sat = (FN(vabs)(u2) >= ul) | (FN(vabs)(u3) >= ul);
+        VL sat = (FN(vabs)(uc2) >= ul) | (FN(vabs)(uc3) >= ul);
         kz[0] = FN(sel)(sat, FN(bc)(0.0), xm[0] - HALF_PI);
         kz[1] = FN(sel)(sat, FN(bc)(0.0), xm[1]);
         kz[2] = FN(sel)(sat, FN(bc)(0.0), xm[2]);
@@ -425,7 +431,9 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
         }
         /* the sample at t = step * dt; its evaluation is also RK4's first stage */
         FN(Trig) t;
-        FN(Accel) a = FN(stage)(&B, L, x, z, step, 0.0, dt, delayed, noisy, lagged, pushed, integrating, k1, kz1, &t);
+        VD cmd[2];
+        FN(Accel) a =
+            FN(stage)(&B, L, x, z, step, 0.0, dt, delayed, noisy, lagged, pushed, integrating, k1, kz1, &t, cmd);
         VD zmp, Lm;
         FN(zmp_momentum)(x, &t, L->p, &a, &zmp, &Lm);
         if (delayed) {
@@ -447,6 +455,8 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
             row[14] = a.a3[0];
             row[15] = zmp[0];
             row[16] = Lm[0];
+            row[17] = cmd[0][0];
+            row[18] = cmd[1][0];
         }
         for (int l = 0; l < W; l++) {
             if (!active[l]) continue;
@@ -488,13 +498,13 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
         /* RK4 over [t, t + dt] of the state and the integrators */
         for (int j = 0; j < 6; j++) xs[j] = x[j] + h2 * k1[j];
         for (int j = 0; j < 3; j++) zs[j] = z[j] + h2 * kz1[j];
-        FN(stage)(&B, L, xs, zs, step, 0.5, dt, delayed, noisy, lagged, pushed, integrating, k2, kz2, 0);
+        FN(stage)(&B, L, xs, zs, step, 0.5, dt, delayed, noisy, lagged, pushed, integrating, k2, kz2, 0, 0);
         for (int j = 0; j < 6; j++) xs[j] = x[j] + h2 * k2[j];
         for (int j = 0; j < 3; j++) zs[j] = z[j] + h2 * kz2[j];
-        FN(stage)(&B, L, xs, zs, step, 0.5, dt, delayed, noisy, lagged, pushed, integrating, k3, kz3, 0);
+        FN(stage)(&B, L, xs, zs, step, 0.5, dt, delayed, noisy, lagged, pushed, integrating, k3, kz3, 0, 0);
         for (int j = 0; j < 6; j++) xs[j] = x[j] + dt * k3[j];
         for (int j = 0; j < 3; j++) zs[j] = z[j] + dt * kz3[j];
-        FN(stage)(&B, L, xs, zs, step, 1.0, dt, delayed, noisy, lagged, pushed, integrating, k4, kz4, 0);
+        FN(stage)(&B, L, xs, zs, step, 1.0, dt, delayed, noisy, lagged, pushed, integrating, k4, kz4, 0, 0);
         for (int j = 0; j < 6; j++) x[j] = x[j] + (dt / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         if (integrating) {
             VD lim = L->c[C_ILIM];

@@ -118,7 +118,7 @@ CELL_FIELDS = (
 N_FIELDS = len(CELL_FIELDS)
 #: columns of :func:`run_trajectory`'s record: the state, the integrators, applied torques, qdd, ZMP, L
 REC_FIELDS: tuple[str, ...] = ("q1", "q2", "q3", "qd1", "qd2", "qd3", "z1", "z2", "z3", "u1", "u2", "u3")
-REC_FIELDS += ("qdd1", "qdd2", "qdd3", "zmp", "L")
+REC_FIELDS += ("qdd1", "qdd2", "qdd3", "zmp", "L", "u2_cmd", "u3_cmd")
 if LAYOUT["N_FIELDS"] != N_FIELDS or LAYOUT["N_REC"] != len(REC_FIELDS):
     raise RuntimeError("orthosis_cli.sim._kernel writes other rows than this module reads: rebuild it")
 
@@ -382,11 +382,11 @@ def run_trajectory(
     every: int,
     r: ArrayLike | None = None,
 ) -> Array:
-    """One closed-loop run, RK4 at ``dt``, recorded every ``every``-th step: (n_steps // every + 1, 17).
+    """One closed-loop run, RK4 at ``dt``, recorded every ``every``-th step: (n_steps // every + 1, 19).
 
     Columns :data:`REC_FIELDS`: the state, the integrator states, the applied torques [u1, u2, u3],
-    the accelerations, the ZMP and L.  The steps are those of :func:`~orthosis_cli.sim.integrate.rk4`
-    on the numpy closed loop.
+    the accelerations, the ZMP, L, and the law's commands [u2, u3] (before lag, noise and saturation).
+    The steps are those of :func:`~orthosis_cli.sim.integrate.rk4` on the numpy closed loop.
 
     Parameters
     ----------

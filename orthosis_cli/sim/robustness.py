@@ -542,17 +542,15 @@ def settings_of(cfg: RobustnessConfig) -> Array:
     )
 
 
-def success(raw: Array, cfg: RobustnessConfig, heel: float, toe: float) -> Array:
+def success(raw: Array, cfg: RobustnessConfig) -> Array:
     """Whether each run succeeded: viable and ending within the settling band.
 
     Parameters
     ----------
     raw : ndarray
-        Kernel result rows.
+        Kernel result rows (the kernel counted the samples outside the support region).
     cfg : RobustnessConfig
         The thresholds.
-    heel, toe : float
-        The support region (m).
     """
     f = {n: i for i, n in enumerate(kernel.CELL_FIELDS)}
     th = cfg.thresholds
@@ -560,7 +558,6 @@ def success(raw: Array, cfg: RobustnessConfig, heel: float, toe: float) -> Array
     zmp = raw[:, f["n_outside_support"]] > 0
     destab = raw[:, f["max_dev_rad"]] > math.radians(th.destabilised_deg)
     settled = raw[:, f["final_dev_rad"]] <= math.radians(th.settle_band_deg)
-    del heel, toe  # the kernel counted the samples outside the support region
     return np.asarray(~hyper & ~zmp & ~destab & settled)
 
 
@@ -800,5 +797,4 @@ def expected_viable_fraction(
         Rows.of(tasks, X0), kernel.pack_controller(controller), settings_of(grid_cfg), cfg.chunk_rows, executor
     )
     raw = np.concatenate([out[c] for c in sorted(out)])
-    a = model.params.assumptions
-    return float(np.mean(success(raw, grid_cfg, a.support_heel_m, a.support_toe_m)))
+    return float(np.mean(success(raw, grid_cfg)))

@@ -73,6 +73,8 @@ class RobustnessResult:
     map_knee_deg: Array | None = None
     map_hip_deg: Array | None = None
     map_p_viable: Array | None = None
+    #: (knee axis, hip axis, which cells have a balanced start) of the map, for a shard's merge
+    map_layout: tuple[Array, Array, Array] | None = None
 
 
 def write(
@@ -120,6 +122,9 @@ def write(
         r["raw"] = res.rows
         r["raw"].attrs["columns"] = ",".join(kernel.CELL_FIELDS)
         r["chunk_done"] = res.chunk_done
+        if res.map_layout is not None:
+            ml = fh.create_group("map_layout")
+            ml["knee_deg"], ml["hip_deg"], ml["balanced"] = res.map_layout
         if res.map_p_viable is not None:
             m = fh.create_group("map")
             m["knee_deg"] = res.map_knee_deg
@@ -227,3 +232,29 @@ def read(path: str | Path) -> RobustnessArtefact:
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: robustness artefact lacks {exc}") from None
+
+
+def read_task_meta(path: Path) -> tuple[list[Task], tuple[Array, Array, Array] | None]:
+    """The tasks (names, levels, values; no plants) and the map's layout of a robustness artefact.
+
+    Parameters
+    ----------
+    path : Path
+        A robustness artefact or shard.
+    """
+    with artefacts.open_h5(path, artefacts.ROBUSTNESS_KIND) as fh:
+        t = fh["tasks"]
+        crit = [c.decode() for c in t["criterion"][()]]
+        labels = [c.decode() for c in t["label"][()]]
+        none = np.zeros(0)
+        tasks = [
+            Task(c, int(lv), int(rep), float(v), none, none, lab)
+            for c, lv, rep, v, lab in zip(
+                crit, t["level"][()], t["repetition"][()], t["value"][()], labels, strict=True
+            )
+        ]
+        layout = None
+        if "map_layout" in fh:
+            ml = fh["map_layout"]
+            layout = (ml["knee_deg"][()], ml["hip_deg"][()], ml["balanced"][()])
+        return tasks, layout
