@@ -10,6 +10,20 @@ ORTHOSIS := $(BIN)/orthosis
 
 .PHONY: all test lint format reproduce bench datasets clean venv
 
+# The designs on the nonlinear plant (synthesize --objective viability): coarse (a 7 x 17 design grid,
+# shorter searches) keeps make reproduce within a few minutes; DESIGN=fine designs on the default
+# 13 x 33 grid with the shipped configs (about 5 minutes each on 2 cores).
+DESIGN ?= coarse
+ifeq ($(DESIGN),fine)
+DESIGN_SET :=
+else
+DESIGN_SET := --set grid.knee_points=7 --set grid.hip_points=17 --set cma.max_generations=30 \
+  --set cma.restarts=0 --set pareto.max_generations=8
+endif
+PAPER_MODEL := configs/paper/model.yaml
+# the controllers compared on the shipped model: the paper's, pole placement's and the designs
+COMPARED := paper_mbc paper_lqr synth_mbc synth_lqr design_mbc design_lqr
+
 all: test
 
 $(STAMP): pyproject.toml setup.py orthosis_cli/sim/_kernel.c
@@ -75,6 +89,24 @@ reproduce: $(STAMP)
 	  --truth configs/rig/truth.yaml --out $(OUT)/rig_mbc.h5 --plot $(OUT)/fig13_rig_mbc.png --overwrite --json > $(OUT)/rig_mbc.json
 	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/lqr.yaml -e crouch-to-stand \
 	  --truth configs/rig/truth.yaml --out $(OUT)/rig_lqr.h5 --plot $(OUT)/fig14_rig_lqr.png --overwrite --json > $(OUT)/rig_lqr.json
+	# beyond the paper: gains designed on the nonlinear, torque-limited plant (configs/paper/model.yaml)
+	$(ORTHOSIS) synthesize --model $(PAPER_MODEL) --type mbc --objective viability --config configs/paper/design_mbc.yaml \
+	  $(DESIGN_SET) --out $(OUT)/design_mbc.h5 --plot $(OUT)/pareto_mbc.png --overwrite --json > $(OUT)/design_mbc.json
+	$(ORTHOSIS) synthesize --model $(PAPER_MODEL) --type linear --objective viability --config configs/paper/design_lqr.yaml \
+	  $(DESIGN_SET) --out $(OUT)/design_lqr.h5 --plot $(OUT)/pareto_lqr.png --overwrite --json > $(OUT)/design_lqr.json
+	cp configs/paper/mbc.yaml $(OUT)/paper_mbc.yaml; cp configs/paper/lqr.yaml $(OUT)/paper_lqr.yaml
+	# every compared controller on the shipped model: the default and the held-out grid, the crouch, J, robustness
+	for c in $(COMPARED); do \
+	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml \
+	    --out $(OUT)/cmp_$${c}_grid.h5 --plot $(OUT)/cmp_$${c}_grid.png --overwrite --json > $(OUT)/cmp_$${c}_grid.json && \
+	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability_held_out.yaml \
+	    --out $(OUT)/cmp_$${c}_held.h5 --overwrite --json > $(OUT)/cmp_$${c}_held.json && \
+	  $(ORTHOSIS) simulate --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/simulate.yaml \
+	    --out $(OUT)/cmp_$${c}_sim.h5 --overwrite --json > $(OUT)/cmp_$${c}_sim.json && \
+	  $(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --json > $(OUT)/cmp_$${c}_analyze.json && \
+	  $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml \
+	    --map --set map.draws=100 --out $(OUT)/rob_$$c.h5 --overwrite --json > $(OUT)/rob_$$c.json || exit 1; \
+	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
 	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite

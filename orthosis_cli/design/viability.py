@@ -120,7 +120,9 @@ class DesignConfig:
     torque_limit: Literal["penalty", "saturation"] = "penalty"
     require_settled: bool = True
     weights: ScoreWeights = field(default_factory=ScoreWeights)
-    linear_stability: bool = False
+    #: penalise gains whose linearised loop at upright is unstable: a horizon-limited score cannot see a slow
+    #: divergence (measured: an unconstrained MBC design had counted 35% of the grid with an unstable upright)
+    linear_stability: bool = True
     #: J of Eq. 18-19 for the report, and the linearised loop's stability check
     pole_placement: ObjectiveConfig = field(default_factory=ObjectiveConfig)
     friction_mode: Literal["viscous", "smoothed", "paper"] = "viscous"

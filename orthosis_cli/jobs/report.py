@@ -7,14 +7,17 @@ appear beside them for comparison only.
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from orthosis_cli import artefacts
 from orthosis_cli.control.controllers import mbc_basis
 from orthosis_cli.control.linearize import nullspace_ratios
-from orthosis_cli.errors import InputNotFoundError
+from orthosis_cli.errors import ConfigError, InputNotFoundError
 from orthosis_cli.jobs import JobResult
 from orthosis_cli.model.io import load_model
 
@@ -288,6 +291,157 @@ def section_rig(out: Path) -> list[str]:
     return lines
 
 
+#: the controllers make reproduce compares on the shipped model, by structure
+COMPARED = {
+    "MBC": (("paper_mbc", "paper's gains (Eq. 22)"), ("synth_mbc", "pole placement, screened"),
+            ("design_mbc", "viability design")),
+    "LQR structure": (("paper_lqr", "paper's gains (Eq. 25)"), ("synth_lqr", "pole placement, screened"),
+                      ("design_lqr", "viability design (P, D)")),
+}  # fmt: skip
+TORQUE_LIMIT_NM = 17.2
+
+
+def _map_fractions(path: Path, limit: float = TORQUE_LIMIT_NM) -> dict[str, float] | None:
+    """Viable share of a viability map, and viable with every peak torque within ``limit``."""
+    if not path.exists():
+        return None
+    from orthosis_cli.sim.viability_store import read_map
+
+    m = read_map(path)
+    viable = m.outcome == 0
+    within = viable & (m.maps["peak_torque_nm"] <= limit)
+    return {"viable": float(viable.mean()), "within": float(within.mean()), "cells": float(viable.size)}
+
+
+def _dominant_failure(path: Path) -> str:
+    """The most frequent failure of a map's cells and where on the map it sits."""
+    from orthosis_cli.sim.viability import OUTCOME_NAMES
+    from orthosis_cli.sim.viability_store import read_map
+
+    m = read_map(path)
+    codes, counts = np.unique(m.outcome[(m.outcome > 0) & (m.outcome < 5)], return_counts=True)
+    if codes.size == 0:
+        return "none"
+    c = int(codes[np.argmax(counts)])
+    K, H = np.meshgrid(m.knee_deg, m.hip_deg)
+    sel = m.outcome == c
+    return (
+        f"{OUTCOME_NAMES[c]} ({100 * counts.max() / m.outcome.size:.0f}% of the cells; knee "
+        f"{K[sel].min():.0f}..{K[sel].max():.0f} deg, median hip {np.median(H[sel]):.0f} deg)"
+    )
+
+
+def section_design(out: Path) -> list[str]:
+    """Issue: gains designed on the nonlinear plant against the paper's and pole placement's."""
+    if not (out / "cmp_design_mbc_grid.json").exists():
+        return []
+    lines = [
+        "",
+        "## Beyond the paper: gains designed on the nonlinear, torque-limited plant "
+        "(`synthesize --objective viability`)",
+        "",
+        "Every controller on `configs/paper/model.yaml` (the pendulum's 10.47 kg in the ZMP). *Viable within "
+        f"{TORQUE_LIMIT_NM:g} Nm*: viable cells (no hyperextension, no ZMP exit, not destabilised) whose peak "
+        "torque is within the actuators' short-duration limit (Sect. 2). Default grid: configs/paper/viability.yaml "
+        "(13 x 33); held-out grid: twice as fine, offset by half a cell (24 x 64, no design cell on it).",
+        "",
+        "| structure | controller | viable within limit, default grid | held-out grid | viable (any torque), default "
+        "| peak torque, crouch | settling (2 deg), crouch | J (Eq. 18) | linearised loop |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for structure, rows in COMPARED.items():
+        for name, label in rows:
+            g = _map_fractions(out / f"cmp_{name}_grid.h5")
+            h = _map_fractions(out / f"cmp_{name}_held.h5")
+            sim = _json(out, f"cmp_{name}_sim")
+            ana = _json(out, f"cmp_{name}_analyze")
+            if g is None or h is None or sim is None or ana is None:
+                continue
+            lines.append(
+                f"| {structure} | {label} | {100 * g['within']:.1f}% | {100 * h['within']:.1f}% | "
+                f"{100 * g['viable']:.1f}% | {sim['peak_torque_nm']:.2f} Nm | {_ms(sim['settling_time_s'])} | "
+                f"{ana['J']['J']:.3g} | {'stable' if ana['stable'] else 'unstable'} |"
+            )
+    for kind in ("mbc", "lqr"):
+        d = _json(out, f"design_{kind}")
+        if d is None:
+            continue
+        held = d.get("held_out") or {}
+        lines += [
+            "",
+            f"Design `{d['type']}` (seed {d['seed']}): {d['evaluations']} candidates, {d['generations']} "
+            f"generations, {d['wall_time_s']:.0f} s on {d['executor']}; on its own design grid "
+            f"{100 * d['design']['fraction_counted']:.1f}% of {d['design']['cells']} cells count (viable, within "
+            f"{d['torque_limit_nm']:g} Nm and settled), held out "
+            f"{100 * held.get('fraction_counted', float('nan')):.1f}% "
+            f"of {held.get('cells', 0)}; the crouch of Sect. 4.1 counts: {d['score']['crouch_counts']}. Dominant "
+            "failure on the held-out grid: "
+            f"{_dominant_failure(out / f'cmp_design_{kind}_held.h5')}.",
+            "",
+            "Pareto front (re-designed at each torque limit): "
+            + "; ".join(f"{p['torque_limit_nm']:g} Nm: {100 * p['fraction']:.1f}%" for p in d["pareto"])
+            + f" of the design grid ([figure](pareto_{kind}.png)).",
+        ]
+    lines += ["", "Maps of the designs: [MBC](cmp_design_mbc_grid.png), [LQR structure](cmp_design_lqr_grid.png)."]
+    return lines
+
+
+def section_robustness(out: Path) -> list[str]:
+    """Issue: the robustness of every compared controller, one column per criterion."""
+    from orthosis_cli.sim.robustness import CRITERIA
+
+    found = {name: d for name, _ in sum(COMPARED.values(), ()) if (d := _json(out, f"rob_{name}")) is not None}
+    if not found:
+        return []
+    lines = [
+        "",
+        "## Robustness (`orthosis robustness`, beyond Sect. 6's second limitation)",
+        "",
+        "The crouch-to-stand of Sect. 4.1 on `configs/paper/model.yaml` under one perturbation per run; a run "
+        "succeeds when viable and within 2 deg of upright after 5 s. Scores: shares of successful runs (noise "
+        "criteria: of levels whose repetitions succeed more than half the time), overall: their mean. "
+        "Criterion 2 draws models with 5% relative standard error per parameter.",
+        "",
+        "| controller | " + " | ".join(CRITERIA) + " | overall | robust map: mean P(viable) |",
+        "| --- " * (len(CRITERIA) + 3) + "|",
+    ]
+    for name, d in found.items():
+        cells = " | ".join(f"{100 * d['criteria'][c]['score']:.0f}%" if c in d["criteria"] else "-" for c in CRITERIA)
+        mp = d.get("map_mean_p_viable")
+        lines.append(
+            f"| {name} | {cells} | {100 * d['overall_score']:.0f}% | {'-' if mp is None else f'{100 * mp:.0f}%'} |"
+        )
+    best = max(found, key=lambda n: found[n]["overall_score"])
+    diffs = {
+        c: max(found[n]["criteria"][c]["score"] for n in found) - min(found[n]["criteria"][c]["score"] for n in found)
+        for c in CRITERIA
+        if all(c in found[n]["criteria"] for n in found)
+    }
+    widest = max(diffs, key=lambda c: diffs[c]) if diffs else "-"
+    lines += [
+        "",
+        f"Most robust on this plant: {best} (overall {100 * found[best]['overall_score']:.0f}%); the criterion on "
+        f"which the controllers differ most: {widest}. Figures: [bars](robustness.png); robust maps "
+        + ", ".join(f"[{n}](robust_map_{n}.png)" for n in found)
+        + ".",
+    ]
+    return lines
+
+
+def robustness_figures(out: Path) -> None:
+    """The bar chart of every robustness artefact in ``out`` and each one's robust map."""
+    from orthosis_cli.plots.robustness import robust_map_figure, robustness_figure
+    from orthosis_cli.sim.robustness_store import read
+
+    arts = {name: read(p) for name, _ in sum(COMPARED.values(), ()) if (p := out / f"rob_{name}.h5").exists()}
+    if not arts:
+        return
+    robustness_figure({n: a for n, a in arts.items()}, out / "robustness.png")
+    for n, a in arts.items():
+        if a.map is not None:
+            robust_map_figure(a.map["knee_deg"], a.map["hip_deg"], a.map["p_viable"], out / f"robust_map_{n}.png", n)
+
+
 def markdown(results: Path) -> str:
     """The whole report for the artefacts in ``results`` (what ``make reproduce`` wrote).
 
@@ -304,6 +458,8 @@ def markdown(results: Path) -> str:
     lines += section_simulation(results)
     lines += section_viability(results)
     lines += section_rig(results)
+    lines += section_design(results)
+    lines += section_robustness(results)
     return "\n".join(lines) + "\n"
 
 
@@ -324,6 +480,9 @@ def run(results: Path, out: Path | None = None, overwrite: bool = False) -> JobR
     if out is not None:
         artefacts.check_outputs(overwrite, out, out_formats=("markdown",))
     text = markdown(results)
+    if out is not None:
+        with contextlib.suppress(ConfigError):  # without matplotlib (the plot extra) the report has no figures
+            robustness_figures(results)
     if out is None:
         return JobResult(summary={"report": text}, lines=[text.rstrip("\n")])
     with artefacts.atomic_path(out, overwrite) as tmp:
