@@ -251,3 +251,24 @@ def test_bad_design_input_is_one_line_before_any_work(
     assert res.exit_code in (2, 6), res.output  # type: ignore[attr-defined]
     assert message in res.output  # type: ignore[attr-defined]
     assert not out.exists() and not (tmp_path / "d.yaml").exists()
+
+
+def test_a_robust_design_scores_the_expected_fraction_over_criterion_2_draws(model: Model, paper_dir: Path) -> None:
+    from orthosis_cli.control.controllers import make_controller
+    from orthosis_cli.design.viability import RobustDesignConfig, design_objective
+    from orthosis_cli.sim.robustness import RobustnessConfig, expected_viable_fraction
+
+    grid = GridConfig(knee_deg=(-25.0, -5.0), hip_deg=(0.0, 50.0), knee_points=3, hip_points=4)
+    # no torque limit and no crouch: what counts is then exactly robustness's success
+    cfg = _small(grid=grid, include_crouch=False, torque_limit_nm=1e6, robust=RobustDesignConfig(draws=5, seed=7))
+    spec = read_spec(paper_dir / "lqr.yaml")
+    par = make_parametrisation("linear", model)
+    score = design_objective(model, par, cfg).scores([par.point_of(spec, model)])[0]
+    want = expected_viable_fraction(
+        model, make_controller(spec, model), RobustnessConfig(grid=grid), draws=5, seed=7
+    )
+    assert score.fraction == pytest.approx(want, abs=1e-12)
+    nominal = design_objective(model, par, replace(cfg, robust=RobustDesignConfig())).scores(
+        [par.point_of(spec, model)]
+    )[0]
+    assert 0.0 < want < 1.0 and want != nominal.fraction

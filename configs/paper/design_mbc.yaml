@@ -73,3 +73,7 @@ pareto:                         # re-designed at each torque limit, from the des
   enabled: true
   torque_limits_nm: [12.0, 14.5, 20.0]
   max_generations: 12
+robust:                         # draws > 0: design for the expected counted fraction over models drawn
+  draws: 0                      # as robustness criterion 2 draws them (the model's standard errors, else
+  relative_std: 0.05            # relative_std of each parameter); each candidate then costs draws runs
+  seed: 0

@@ -48,6 +48,7 @@ from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.sim import kernel
 from orthosis_cli.sim.metrics import MetricThresholds
+from orthosis_cli.sim.robustness import draw_models, pack_variant, relative_uncertainty
 from orthosis_cli.sim.simulate import CROUCHED_HIP_DEG, CROUCHED_KNEE_DEG
 from orthosis_cli.sim.viability import (
     NO_IC,
@@ -104,6 +105,26 @@ class ParetoConfig:
 
 
 @dataclass(frozen=True)
+class RobustDesignConfig:
+    """Design for the expected counted fraction over ``draws`` models of robustness criterion 2.
+
+    With ``draws`` > 0 every candidate runs on ``draws`` plants drawn from N(model, covariance) (the
+    model's standard errors when it carries them, else ``relative_std`` of each parameter), instead of
+    the nominal plant alone: the score's fraction is then the expected fraction over those models
+    (:func:`orthosis_cli.sim.robustness.expected_viable_fraction`, pinned to it by a test).
+    """
+
+    draws: int = 0
+    relative_std: float = 0.05
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        require(self.draws >= 0, "draws", f"must be a non-negative integer, got {self.draws}")
+        require(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
+        positive(self.relative_std, "relative_std")
+
+
+@dataclass(frozen=True)
 class DesignConfig:
     """The config of ``orthosis synthesize --objective viability`` (``objective: viability`` in the file)."""
 
@@ -134,6 +155,7 @@ class DesignConfig:
     cma: CMAConfig = field(default_factory=CMAConfig)
     held_out: HeldOutConfig = field(default_factory=HeldOutConfig)
     pareto: ParetoConfig = field(default_factory=ParetoConfig)
+    robust: RobustDesignConfig = field(default_factory=RobustDesignConfig)
 
     def __post_init__(self) -> None:
         positive(self.torque_limit_nm, "torque_limit_nm")
@@ -170,6 +192,61 @@ class DesignConfig:
         if self.torque_limit == "saturation":
             return replace(self.plant, torque_limit_nm=self.torque_limit_nm)
         return self.plant
+
+
+def design_plants(model: Model, cfg: DesignConfig) -> Array:
+    """The packed plants every candidate runs on: the nominal one, or ``cfg.robust.draws`` draws of it.
+
+    Parameters
+    ----------
+    model : Model
+        The nominal model.
+    cfg : DesignConfig
+        The design (its plant options and ``robust``).
+    """
+    nominal = kernel.pack_plant(Plant(model, cfg.design_plant))
+    if cfg.robust.draws == 0:
+        return nominal[None, :]
+    unc = relative_uncertainty(model, cfg.robust.relative_std)
+    return np.stack([pack_variant(nominal, v) for v in draw_models(unc, cfg.robust.draws, cfg.robust.seed, model)])
+
+
+def design_objective(
+    model: Model, param: Parametrisation, cfg: DesignConfig, limit: float | None = None, executor: Any = None
+) -> ViabilityObjective:
+    """The score a design maximises: ``cfg``'s cells and plants, judged at the torque limit ``limit``.
+
+    Parameters
+    ----------
+    model : Model
+        The plant and the controller's model.
+    param : Parametrisation
+        What a decision vector means.
+    cfg : DesignConfig
+        The design.
+    limit : float, optional
+        The torque limit (default: ``cfg.torque_limit_nm``; the Pareto front changes it).
+    executor : Executor, optional
+        Where candidates' cells run.
+    """
+    limit = cfg.torque_limit_nm if limit is None else limit
+    X0, crouch = design_cells(model, cfg)
+    vcfg = cfg.viability()
+    fail = limit if cfg.torque_limit == "penalty" else math.inf
+    return ViabilityObjective(
+        model,
+        param,
+        X0,
+        design_plants(model, cfg),
+        replace_settings(engine_settings(vcfg, stop_at_failure=True), fail),
+        criteria(cfg, vcfg.n_steps, model, limit),
+        cfg.weights,
+        crouch=crouch,
+        stability=cfg.pole_placement,
+        linear_stability=cfg.linear_stability,
+        friction_mode=cfg.friction_mode,
+        executor=executor,
+    )
 
 
 def held_out_grid(g: GridConfig, resolution: int) -> GridConfig:
@@ -439,9 +516,6 @@ def design(
         lqr_range=cfg.lqr_range,
         friction_mode=cfg.friction_mode,
     )
-    X0, crouch = design_cells(model, cfg)
-    vcfg = cfg.viability()
-    plant = kernel.pack_plant(Plant(model, vcfg.plant))[None, :]
     rng = np.random.default_rng(seed)
     if cfg.start.kind == "controller":
         if start is None:
@@ -452,22 +526,7 @@ def design(
         x0 = param.from_unit(rng.uniform(-1.0, 1.0, param.n))
 
     def objective_at(limit: float) -> ViabilityObjective:
-        fail = limit if cfg.torque_limit == "penalty" else math.inf
-        s = replace_settings(engine_settings(vcfg, stop_at_failure=True), fail)
-        return ViabilityObjective(
-            model,
-            param,
-            X0,
-            plant,
-            s,
-            criteria(cfg, vcfg.n_steps, model, limit),
-            cfg.weights,
-            crouch=crouch,
-            stability=cfg.pole_placement,
-            linear_stability=cfg.linear_stability,
-            friction_mode=cfg.friction_mode,
-            executor=executor,
-        )
+        return design_objective(model, param, cfg, limit, executor)
 
     obj = objective_at(cfg.torque_limit_nm)
     candidates: list[Candidate] = []
