@@ -264,9 +264,7 @@ def test_a_robust_design_scores_the_expected_fraction_over_criterion_2_draws(mod
     spec = read_spec(paper_dir / "lqr.yaml")
     par = make_parametrisation("linear", model)
     score = design_objective(model, par, cfg).scores([par.point_of(spec, model)])[0]
-    want = expected_viable_fraction(
-        model, make_controller(spec, model), RobustnessConfig(grid=grid), draws=5, seed=7
-    )
+    want = expected_viable_fraction(model, make_controller(spec, model), RobustnessConfig(grid=grid), draws=5, seed=7)
     assert score.fraction == pytest.approx(want, abs=1e-12)
     nominal = design_objective(model, par, replace(cfg, robust=RobustDesignConfig())).scores(
         [par.point_of(spec, model)]
