@@ -17,8 +17,16 @@ DESIGN ?= coarse
 ifeq ($(DESIGN),fine)
 DESIGN_SET :=
 else
-DESIGN_SET := --set grid.knee_points=7 --set grid.hip_points=17 --set cma.max_generations=30 \
+DESIGN_SET := --set grid.knee_points=7 --set grid.hip_points=17 --set cma.max_generations=60 \
   --set cma.restarts=0 --set pareto.max_generations=8
+endif
+# The robust viability maps (P(viable) over model draws): coarse by default, ROBUST=fine for the
+# 13 x 33 grid and 200 draws of configs/paper/robustness.yaml (about 40 s per controller on 2 cores).
+ROBUST ?= coarse
+ifeq ($(ROBUST),fine)
+ROBUST_SET :=
+else
+ROBUST_SET := --set map.grid.knee_points=7 --set map.grid.hip_points=17 --set map.draws=50
 endif
 PAPER_MODEL := configs/paper/model.yaml
 # the controllers compared on the shipped model: the paper's, pole placement's and the designs
@@ -105,7 +113,7 @@ reproduce: $(STAMP)
 	    --out $(OUT)/cmp_$${c}_sim.h5 --overwrite --json > $(OUT)/cmp_$${c}_sim.json && \
 	  $(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --json > $(OUT)/cmp_$${c}_analyze.json && \
 	  $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml \
-	    --map --set map.draws=100 --out $(OUT)/rob_$$c.h5 --overwrite --json > $(OUT)/rob_$$c.json || exit 1; \
+	    --map $(ROBUST_SET) --out $(OUT)/rob_$$c.h5 --overwrite --json > $(OUT)/rob_$$c.json || exit 1; \
 	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \

@@ -27,14 +27,11 @@ import numpy as np
 
 from orthosis_cli.config import load
 from orthosis_cli.control.controllers import read_spec
-from orthosis_cli.design.objective import ViabilityObjective
 from orthosis_cli.design.parametrisation import make_parametrisation
-from orthosis_cli.design.viability import DesignConfig, criteria, design, design_cells, replace_settings
+from orthosis_cli.design.viability import DesignConfig, design, design_objective
 from orthosis_cli.model.io import load_model
-from orthosis_cli.model.plant import Plant
 from orthosis_cli.parallel import SerialExecutor, ThreadExecutor
 from orthosis_cli.sim import kernel
-from orthosis_cli.sim.viability import engine_settings
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "configs" / "paper"
@@ -42,12 +39,7 @@ PAPER = ROOT / "configs" / "paper"
 
 def objective(model, cfg, ex):  # type: ignore[no-untyped-def]
     par = make_parametrisation("mbc", model, cfg.mbc_bounds)
-    X0, crouch = design_cells(model, cfg)
-    vcfg = cfg.viability()
-    plant = kernel.pack_plant(Plant(model, vcfg.plant))[None, :]
-    s = replace_settings(engine_settings(vcfg, stop_at_failure=True), cfg.torque_limit_nm)
-    crit = criteria(cfg, vcfg.n_steps, model)
-    return par, ViabilityObjective(model, par, X0, plant, s, crit, cfg.weights, crouch=crouch, executor=ex)
+    return par, design_objective(model, par, cfg, executor=ex)
 
 
 def main() -> int:

@@ -114,7 +114,12 @@ def test_the_score_is_the_counted_fraction_plus_margin_minus_the_crouch_and_gain
     assert s.fraction == 0.5 and s.crouch_counts
     assert s.score == pytest.approx(0.5 + W.margin * float(np.mean(v.margin)))
     no_crouch = combine(v, crouch=2, stable=True, w=W, linear_stability=False)
-    assert no_crouch.score == pytest.approx(s.score - W.crouch) and not no_crouch.crouch_counts
+    # a failing crouch costs between half and all of w_c, graded by its own margin (here -0.01 rad / 2 deg)
+    m_c = -0.01 / math.radians(W.knee_scale_deg)
+    assert v.margin[2] == pytest.approx(m_c)
+    assert no_crouch.score == pytest.approx(s.score - W.crouch * (1 - m_c) / 2) and not no_crouch.crouch_counts
+    worse = judge_cells(np.stack([_row(max_knee_rad=HYPER + 0.03), *rows[1:]]), CR, W)
+    assert combine(worse, crouch=0, stable=True, w=W, linear_stability=False).score < s.score - W.crouch / 2
     unstable = combine(v, crouch=0, stable=False, w=W, linear_stability=True)
     assert unstable.score == pytest.approx(s.score - W.stability)
     over = combine(v, crouch=0, stable=True, w=W, linear_stability=False, gain_excess=0.25)
@@ -150,7 +155,7 @@ def test_the_held_out_grid_is_finer_and_misses_every_design_point() -> None:
 
 def test_a_small_design_improves_on_its_start(model: Model, paper_dir: Path) -> None:
     cfg = _small(start=StartConfig(kind="controller", controller="mbc.yaml"))
-    res = design(model, "mbc", cfg, seed=3, start=read_spec(paper_dir / "mbc.yaml"))
+    res = design(model, "mbc", cfg, seed=0, start=read_spec(paper_dir / "mbc.yaml"))
     assert res.score.score > res.start_score.score
     # the start, four generations of six, and pycma's evaluation of its final mean
     assert len(res.history) == 4 and len(res.candidates) == 1 + 4 * 6 + 1

@@ -104,6 +104,11 @@ def test_a_push_changes_nothing_before_it_starts(model: Model, paper_dir: Path) 
     assert not np.array_equal(a[801:], b[801:])
     # 8 Nm on the hip for 0.1 s: the hip's angular impulse shows in the speeds right after
     assert np.abs(b[905, 5] - a[905, 5]) > 0.05
+    # while it lasts, the recorded accelerations are the plant's with 8 Nm more on the hip, and after it without
+    plant = Plant(model)
+    for i, extra in ((800, 8.0), (850, 8.0), (899, 8.0), (905, 0.0)):
+        want = plant.accel(b[i, :3], b[i, 3:6], b[i, 10:12] + np.array([0.0, extra]))
+        np.testing.assert_allclose(b[i, 12:15], want, rtol=1e-9, atol=1e-9)
 
 
 def test_model_draws_have_the_covariance_they_were_drawn_from(model: Model) -> None:

@@ -8,10 +8,11 @@ it ends inside the settling band.  The score, to be maximised, is
 
 .. math::
 
-    S = f + w_m\,\bar m - w_c\,[\text{crouch does not count}] - w_s\,[\text{linearised loop unstable}]
-        - w_g\,[e > 0](1 + e)
+    S = f + w_m\,\bar m - w_c\,[\text{crouch does not count}]\,\tfrac{1 - m_c}{2}
+        - w_s\,[\text{linearised loop unstable}] - w_g\,[e > 0](1 + e)
 
-with :math:`f` the fraction of cells that count, :math:`\bar m` the mean of the cells' margins,
+with :math:`f` the fraction of cells that count, :math:`\bar m` the mean of the cells' margins
+(:math:`m_c` the crouch's),
 each in [-1, 1], so that the optimiser sees progress before a cell flips, and :math:`e` how far the
 linear-law gains P, D at upright exceed the limits of Eq. 19 (as a share of the limit; the
 hardware's chatter set the D limit, Sect. 5).  A cell's margin is the
@@ -193,7 +194,10 @@ def combine(
     crouch_ok = bool(v.counts[crouch]) if crouch is not None else True
     s = frac + w.margin * mean_margin
     if not crouch_ok:
-        s -= w.crouch
+        # graded by the crouch's own margin (in [-1, 0] when it fails), so that the search sees a failing
+        # crouch come closer to counting: a flat penalty left the paper's MBC, which misses the settling
+        # band from the crouch by a degree, without a direction for tens of generations
+        s -= w.crouch * (1.0 - min(float(v.margin[crouch]), 0.0)) / 2.0
     if linear_stability and not stable:
         s -= w.stability
     if gain_excess > 0.0:

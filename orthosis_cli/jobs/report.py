@@ -436,7 +436,7 @@ def robustness_figures(out: Path) -> None:
     arts = {name: read(p) for name, _ in sum(COMPARED.values(), ()) if (p := out / f"rob_{name}.h5").exists()}
     if not arts:
         return
-    robustness_figure({n: a for n, a in arts.items()}, out / "robustness.png")
+    robustness_figure({n: a.as_scores() for n, a in arts.items()}, out / "robustness.png")
     for n, a in arts.items():
         if a.map is not None:
             robust_map_figure(a.map["knee_deg"], a.map["hip_deg"], a.map["p_viable"], out / f"robust_map_{n}.png", n)

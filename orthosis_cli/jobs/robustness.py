@@ -221,7 +221,7 @@ def run(
     if plot is not None and res.task_success is not None:
         from orthosis_cli.plots.robustness import robustness_figure
 
-        robustness_figure({ctl.name: res}, plot)
+        robustness_figure({ctl.name: res.as_scores()}, plot)
     return JobResult(summary=summary, lines=lines_of(summary))
 
 
@@ -360,6 +360,6 @@ def merge(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite
     if plot is not None:
         from orthosis_cli.plots.robustness import robustness_figure
 
-        robustness_figure({"controller": res}, plot)
+        robustness_figure({"controller": res.as_scores()}, plot)
     summary = summarise(res, out, keep)
     return JobResult(summary=summary, lines=lines_of(summary))

@@ -185,12 +185,9 @@ def _design(
     m = load_model(model)
     start_path = start
     if start_path is None and cfg.start.kind == "controller" and cfg.start.controller:
-        base = config.parent if config is not None else Path.cwd()
-        start_path = (
-            (base / cfg.start.controller).resolve()
-            if not Path(cfg.start.controller).is_absolute()
-            else Path(cfg.start.controller)
-        )
+        # relative to the config file, as the user wrote it (the provenance keeps the path readable)
+        base = config.parent if config is not None else Path()
+        start_path = base / cfg.start.controller
     spec = weights = None
     if start_path is not None:
         if cfg.start.kind != "controller":

@@ -10,13 +10,13 @@ import numpy as np
 from orthosis_cli.plots import pyplot, save
 
 
-def robustness_figure(results: dict[str, Any], path: str | Path) -> Path:
+def robustness_figure(results: dict[str, dict[str, float]], path: str | Path) -> Path:
     """Each criterion's score (and the overall one) as bars, one colour per controller.
 
     Parameters
     ----------
     results : dict
-        ``name -> RobustnessResult`` (or anything with ``scores`` and ``overall``).
+        ``name -> {criterion: score in [0, 1], ..., "overall": score}``.
     path : str or Path
         The figure.
     """
@@ -24,13 +24,13 @@ def robustness_figure(results: dict[str, Any], path: str | Path) -> Path:
     names = list(results)
     crits: list[str] = []
     for r in results.values():
-        crits += [c for c in r.scores if c not in crits]
+        crits += [c for c in r if c not in crits and c != "overall"]
     fig, ax = plt.subplots(figsize=(8, 4.2))
     width = 0.8 / max(1, len(names))
     x = np.arange(len(crits) + 1)
     for i, name in enumerate(names):
         r = results[name]
-        vals = [100 * r.scores[c].score if c in r.scores else np.nan for c in crits] + [100 * r.overall]
+        vals = [100 * r.get(c, np.nan) for c in [*crits, "overall"]]
         ax.bar(x + (i - (len(names) - 1) / 2) * width, vals, width, label=name)
     ax.set_xticks(x, [*crits, "overall"], rotation=30, ha="right")
     ax.set_ylabel("score (% of successes)")

@@ -76,6 +76,10 @@ class RobustnessResult:
     #: (knee axis, hip axis, which cells have a balanced start) of the map, for a shard's merge
     map_layout: tuple[Array, Array, Array] | None = None
 
+    def as_scores(self) -> dict[str, float]:
+        """``{criterion: score, ..., "overall": score}`` (shares in [0, 1])."""
+        return {**{c: s.score for c, s in self.scores.items()}, "overall": self.overall}
+
 
 def write(
     path: Path, res: RobustnessResult, prov: artefacts.Provenance, attrs: dict[str, Any], overwrite: bool
@@ -204,6 +208,10 @@ class RobustnessArtefact:
     tasks: dict[str, Array]
     map: dict[str, Array] | None
     attrs: dict[str, Any]
+
+    def as_scores(self) -> dict[str, float]:
+        """``{criterion: score, ..., "overall": score}`` (shares in [0, 1])."""
+        return {**{c: float(d["score"]) for c, d in self.criteria.items()}, "overall": self.overall}
 
 
 def read(path: str | Path) -> RobustnessArtefact:
