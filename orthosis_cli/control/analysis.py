@@ -26,6 +26,12 @@ class AnalyzeConfig:
 
 @dataclass(frozen=True)
 class Analysis:
+    """The closed loop linearised about upright (Eq. 20) and its objective terms (Eq. 18-19).
+
+    ``A`` is the 6x6 state matrix, ``P`` and ``D`` the controller's 2x3 Jacobians (Nm/rad, Nm s/rad),
+    ``nullspace_ratios`` the velocity ratios of Appendix 1 and ``friction_mode`` how friction entered ``A``.
+    """
+
     A: Array
     eigenvalues: NDArray[Any]
     P: Array
@@ -36,9 +42,11 @@ class Analysis:
 
     @property
     def stable(self) -> bool:
+        """Every closed-loop eigenvalue strictly in the left half-plane."""
         return bool(np.all(self.eigenvalues.real < 0))
 
     def as_dict(self) -> dict[str, Any]:
+        """The analysis as plain lists and numbers; eigenvalues as [real, imag] pairs, sorted by real part."""
         eig = sorted(self.eigenvalues, key=lambda z: (z.real, z.imag))
         return {
             "A": self.A.tolist(),
@@ -53,6 +61,17 @@ class Analysis:
 
 
 def analyze(model: Model, controller: Controller, cfg: AnalyzeConfig = AnalyzeConfig()) -> Analysis:
+    """Close the linearised loop with the controller's Jacobians and evaluate J on it.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model, linearised about upright at rest.
+    controller : Controller
+        The control law; only its Eq. 20 Jacobians enter.
+    cfg : AnalyzeConfig
+        The objective's weights and limits, and how friction enters the linearisation.
+    """
     P, D = controller.jacobians()
     plant = linear_plant(model, cfg.friction_mode)
     A = plant.closed_loop(P, D)

@@ -50,10 +50,19 @@ class MBCGains:
     k_k: float
 
     def as_array(self) -> Array:
+        """The eight gains as a vector, in the order of :data:`MBC_GAIN_NAMES`."""
         return np.array([getattr(self, n) for n in MBC_GAIN_NAMES])
 
     @classmethod
     def from_array(cls, x: ArrayLike) -> MBCGains:
+        """Gains from a vector of decision variables in the order of :data:`MBC_GAIN_NAMES`.
+
+        Parameters
+        ----------
+        x : array_like
+            Eight values: the momentum gains k_h0..k_h2 and k_k0..k_k2 (on L, L', L''), then the
+            proportional gains k_h and k_k (Nm/rad); any shape with eight elements.
+        """
         v = np.asarray(x, dtype=float).ravel()
         if v.shape != (8,):
             raise ValueError(f"expected 8 MBC gains, got {v.shape}")
@@ -81,10 +90,12 @@ class LinearGains:
 
     @property
     def P(self) -> Array:
+        """Stiffness gain P as a 2x3 array, Nm/rad (rows knee, hip; columns ankle, knee, hip)."""
         return np.array(self.P_nm_per_rad, dtype=float)
 
     @property
     def D(self) -> Array:
+        """Damping gain D as a 2x3 array, Nm s/rad (rows knee, hip; columns ankle, knee, hip)."""
         return np.array(self.D_nm_s_per_rad, dtype=float)
 
 
@@ -105,13 +116,36 @@ class ControllerSpec:
 
 
 class Controller(Protocol):
+    """What simulation, analysis and the rig need of a control law; ``name`` is its type (e.g. ``mbc``)."""
+
     name: str
 
-    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array: ...
+    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
 
-    def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]: ...
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3); they broadcast together.
+        """
+        ...
 
-    def jacobians(self) -> tuple[Array, Array]: ...
+    def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """The law's internal quantities by name, each shape (...), recorded in trajectories; may be empty.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
+        ...
+
+    def jacobians(self) -> tuple[Array, Array]:
+        r"""Eq. 20 at upright rest: :math:`P = \partial K/\partial q`, :math:`D = \partial K/\partial\dot q`, 2x3 each.
+
+        P in Nm/rad, D in Nm s/rad; rows knee, hip; columns ankle, knee, hip.
+        """
+        ...
 
 
 def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
@@ -125,6 +159,11 @@ def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
     * :math:`\partial L''/\partial\dot q = g[\Phi_1+\Phi_3+\Phi_5, \Phi_3+\Phi_5, \Phi_5]`;
     * gravity compensation: :math:`\partial G_2/\partial q = -g[\Phi_3+\Phi_5, \Phi_3+\Phi_5, \Phi_5]`,
       :math:`\partial G_3/\partial q = -g\Phi_5[1, 1, 1]`.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model: Phi_1..Phi_6 and g.
     """
     p1, _, p3, _, p5, _ = model.geometry.phi
     g = model.g
@@ -156,10 +195,28 @@ class MomentumController:
         self._K = np.array([[k[0], k[1], k[2]], [k[3], k[4], k[5]]])
 
     def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """L, L' and L'' (Eq. 13-14) as ``L``, ``L_prime``, ``L_double_prime``; kg m^2/s, Nm, Nm/s.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         L, Lp, Lpp = self.model.momentum(q, qd)
         return {"L": L, "L_prime": Lp, "L_double_prime": Lpp}
 
     def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        r"""Eq. 15, [u_2, u_3] in Nm, shape (..., 2).
+
+        Each row is its momentum gains times :math:`[L, L', L'']`, a proportional term
+        (:math:`k_h(q_1 - \pi/2)` on the knee, :math:`k_k q_2` on the hip) and the exact gravity
+        compensation :math:`G_2` or :math:`G_3`.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         qa = as_array(q)
         L, Lp, Lpp = self.model.momentum(qa, qd)
         lv = np.stack([L, Lp, Lpp], axis=-1)
@@ -170,6 +227,7 @@ class MomentumController:
         return np.stack([u2, u3], axis=-1)
 
     def jacobians(self) -> tuple[Array, Array]:
+        """Eq. 16: P (Nm/rad) and D (Nm s/rad), 2x3 each, from :func:`mbc_basis` and these gains."""
         P0, Pk, D0, Dk = mbc_basis(self.model)
         k = self.gains.as_array()
         return P0 + np.tensordot(k, Pk, 1), D0 + np.tensordot(k, Dk, 1)
@@ -184,13 +242,28 @@ class LinearController:
         self.name = name
 
     def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """No internal quantities: an empty mapping.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s); not used.
+        """
         return {}
 
     def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        r"""Eq. 25, :math:`u = -P(q - q_0) - D\dot q`: [u_2, u_3] in Nm, shape (..., 2).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        """
         dq = as_array(q) - Q0
         return -(dq @ self.P.T) - as_array(qd) @ self.D.T
 
     def jacobians(self) -> tuple[Array, Array]:
+        """Eq. 20's Jacobians ``(-P, -D)``: the law's gains with the sign of the feedback."""
         return -self.P, -self.D
 
 
@@ -200,18 +273,44 @@ class PassiveController:
     name = "passive"
 
     def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """No internal quantities: an empty mapping.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s); not used.
+        """
         return {}
 
     def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """Zero knee and hip torques, shape (..., 2) for the broadcast batch shape of q and qd.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3); only their shapes are used.
+        """
         shape = np.broadcast_shapes(np.shape(q), np.shape(qd))[:-1]
         return np.zeros((*shape, 2))
 
     def jacobians(self) -> tuple[Array, Array]:
+        """Zero P and D (2x3 each): the passive frame feeds nothing back."""
         return np.zeros((2, 3)), np.zeros((2, 3))
 
 
 def make_controller(spec: ControllerSpec, model: Model) -> Controller:
-    """Instantiate the controller a spec describes, for a given model."""
+    """Instantiate the controller a spec describes, for a given model.
+
+    ``linearized-mbc`` becomes a :class:`LinearController` with the MBC's Eq. 16 Jacobians as its gains.
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller's type and gains.
+    model : Model
+        The identified model; the MBC takes its momentum and gravity terms, and the linearised MBC its
+        Jacobians at upright, from it (the linear and passive laws ignore it).
+    """
     if spec.type == "mbc":
         assert spec.mbc is not None
         return MomentumController(model, spec.mbc)
@@ -226,8 +325,17 @@ def make_controller(spec: ControllerSpec, model: Model) -> Controller:
 
 
 def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> ControllerSpec:
-    """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis)."""
+    """A controller spec from a gains YAML, or from an HDF5 artefact (controller or synthesis).
 
+    Design artefacts are accepted too; each holds its controller's spec in ``/spec_yaml``.
+
+    Parameters
+    ----------
+    path : str or Path
+        A controller YAML, or an HDF5 controller, synthesis or design artefact.
+    overrides : sequence of str
+        ``dotted.key=value`` changes (``--set``) applied to the body before it is validated.
+    """
     p = Path(path)
     kinds = (artefacts.CONTROLLER_KIND, artefacts.SYNTHESIS_KIND, artefacts.DESIGN_KIND)
     data = artefacts.read_body(p, kinds, "spec_yaml")
@@ -236,7 +344,13 @@ def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> 
 
 
 def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
+    """The spec as a plain mapping for a YAML body: ``type`` plus those of ``mbc``, ``linear``, ``description`` set.
 
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller's type and gains.
+    """
     out: dict[str, Any] = {"type": spec.type}
     if spec.mbc is not None:
         out["mbc"] = to_mapping(spec.mbc)
@@ -248,4 +362,13 @@ def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
 
 
 def load_controller(path: str | Path, model: Model) -> Controller:
+    """The controller an artefact describes (see :func:`read_spec`), instantiated for a model.
+
+    Parameters
+    ----------
+    path : str or Path
+        A controller YAML, or an HDF5 controller, synthesis or design artefact.
+    model : Model
+        The identified model the controller acts on.
+    """
     return make_controller(read_spec(path), model)

@@ -47,7 +47,19 @@ FRICTION_MODES = ("viscous", "smoothed", "paper")
 
 
 def linear_friction(model: Model, mode: str = "viscous") -> Array:
-    """Diagonal friction damping F (3x3) used in the linearisation."""
+    """Diagonal friction damping F (3x3) used in the linearisation.
+
+    Entries in Nm s/rad: the ankle's smooth damping coefficient at upright, then knee and hip as
+    ``mode`` says (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        The identified model; supplies the damping and Coulomb coefficients, the ankle's
+        switch and the sgn smoothing width.
+    mode : str
+        One of :data:`FRICTION_MODES`: ``viscous``, ``smoothed`` or ``paper``.
+    """
     if mode not in FRICTION_MODES:
         raise ValueError(f"friction mode must be one of {', '.join(FRICTION_MODES)}, got {mode!r}")
     fr = model.params.friction
@@ -75,7 +87,15 @@ class LinearPlant:
     friction_mode: str
 
     def closed_loop(self, P: ArrayLike, D: ArrayLike) -> Array:
-        """The 6x6 state matrix for controller Jacobians P, D (2x3 each, Eq. 20)."""
+        r"""The 6x6 state matrix for controller Jacobians P, D (2x3 each, Eq. 20).
+
+        Parameters
+        ----------
+        P : array_like
+            :math:`\partial K/\partial q`, Nm/rad, shape (2, 3), or a stack (..., 2, 3) for a stack of A.
+        D : array_like
+            :math:`\partial K/\partial\dot q`, Nm s/rad, shape like ``P``.
+        """
         Pm = np.asarray(P, dtype=float)
         Dm = np.asarray(D, dtype=float)
         A = np.zeros((*Pm.shape[:-2], 6, 6))
@@ -86,6 +106,15 @@ class LinearPlant:
 
 
 def linear_plant(model: Model, friction_mode: str = "viscous") -> LinearPlant:
+    """The open-loop pieces of A about upright at rest: pendulum, foot stiffness and linearised friction.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model.
+    friction_mode : str
+        How friction enters, one of :data:`FRICTION_MODES` (see :func:`linear_friction`).
+    """
     M = model.mass_matrix(Q0)
     Minv = np.linalg.inv(M)
     stiff = np.zeros((3, 3))
@@ -112,6 +141,14 @@ class AffineClosedLoop:
     Dk: Array
 
     def matrices(self, k: ArrayLike) -> tuple[Array, Array, Array]:
+        """A (6x6), P and D (2x3 each) for the gains k.
+
+        Parameters
+        ----------
+        k : array_like
+            The eight MBC gains in the order of :data:`MBC_GAIN_NAMES`, shape (8,), or a batch
+            (..., 8) giving batches of the matrices.
+        """
         kv = np.asarray(k, dtype=float)
         A = self.A0 + np.tensordot(kv, self.Ak, 1)
         P = self.P0 + np.tensordot(kv, self.Pk, 1)
@@ -120,7 +157,15 @@ class AffineClosedLoop:
 
 
 def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop:
+    """The MBC's closed loop as an affine map of its eight gains (Appendix 2), built once per model.
 
+    Parameters
+    ----------
+    model : Model
+        The identified model.
+    friction_mode : str
+        How friction enters, one of :data:`FRICTION_MODES` (see :func:`linear_friction`).
+    """
     plant = linear_plant(model, friction_mode)
     P0, Pk, D0, Dk = mbc_basis(model)
     A0 = plant.closed_loop(P0, D0)
@@ -132,8 +177,18 @@ def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop
 
 
 def table7(model: Model, friction_mode: str = "paper") -> dict[str, dict[str, float]]:
-    """Appendix 2 / Table 7: each entry of K-hat and D-hat as constant + gain multipliers."""
+    """Appendix 2 / Table 7: each entry of K-hat and D-hat as constant + gain multipliers.
 
+    Keys ``k11`` .. ``k33`` and ``d11`` .. ``d33``; each entry maps ``constant`` and the gains with a
+    non-zero multiplier (by the names of :data:`MBC_GAIN_NAMES`) to their values.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model.
+    friction_mode : str
+        How friction enters (:data:`FRICTION_MODES`); ``paper`` reproduces Table 7's constant columns.
+    """
     aff = mbc_affine(model, friction_mode)
     out: dict[str, dict[str, float]] = {}
     for i in range(3):
@@ -149,8 +204,13 @@ def table7(model: Model, friction_mode: str = "paper") -> dict[str, dict[str, fl
 
 
 def nullspace_ratios(model: Model) -> tuple[float, float]:
-    r"""Appendix 1: velocity ratios :math:`\dot q_2/\dot q_1`, :math:`\dot q_3/\dot q_1` with L = L'' = 0 at upright."""
+    r"""Appendix 1: velocity ratios :math:`\dot q_2/\dot q_1`, :math:`\dot q_3/\dot q_1` with L = L'' = 0 at upright.
 
+    Parameters
+    ----------
+    model : Model
+        The identified model: Phi_1, Phi_3, Phi_5 and g, and the link rows of L at upright.
+    """
     p1, _, p3, _, p5, _ = model.geometry.phi
     r_L = link_rows(model.geometry, Q0)
     r_Lpp = model.g * np.array([p1, p3, p5])

@@ -56,7 +56,13 @@ _TRIL_R = np.tril_indices(N_INPUTS)
 
 
 def open_loop(plant: LinearPlant) -> tuple[Array, Array]:
-    """(A, B) of the open loop about upright: state [q - q0; qdot], input [u2, u3]."""
+    """(A, B) of the open loop about upright: state [q - q0; qdot], input [u2, u3].
+
+    Parameters
+    ----------
+    plant : LinearPlant
+        The linearised plant: Kq, Kd and the input matrix B (rows 3..5 of A and B).
+    """
     A = np.zeros((N_STATES, N_STATES))
     A[:3, 3:] = np.eye(3)
     A[3:, :3] = plant.Kq
@@ -75,7 +81,14 @@ def _log_cholesky(v: Array, n: int, tril: tuple[Array, Array]) -> Array:
 
 
 def weights_from_vector(x: ArrayLike) -> tuple[Array, Array]:
-    """The (Q, R) pair of 24 log-Cholesky decision variables (rows of the lower triangles, Q first)."""
+    """The (Q, R) pair of 24 log-Cholesky decision variables (rows of the lower triangles, Q first).
+
+    Parameters
+    ----------
+    x : array_like
+        21 entries of the 6x6 factor L_Q then 3 of the 2x2 factor L_R, row by row, each diagonal
+        entry as its logarithm; any shape with 24 elements.
+    """
     v = np.asarray(x, dtype=float).ravel()
     if v.shape != (N_WEIGHT_VARIABLES,):
         raise ValueError(f"expected {N_WEIGHT_VARIABLES} LQR weight variables, got {v.shape}")
@@ -90,7 +103,15 @@ def _vector_part(W: Array) -> Array:
 
 
 def vector_from_weights(Q: ArrayLike, R: ArrayLike) -> Array:
-    """Inverse of :func:`weights_from_vector` (Q, R must be symmetric positive definite)."""
+    """Inverse of :func:`weights_from_vector` (Q, R must be symmetric positive definite).
+
+    Parameters
+    ----------
+    Q : array_like
+        State weight, 6x6, on [q - q0; qdot].
+    R : array_like
+        Input weight, 2x2, on [u2, u3].
+    """
     return np.concatenate([_vector_part(np.asarray(Q, dtype=float)), _vector_part(np.asarray(R, dtype=float))])
 
 
@@ -99,6 +120,17 @@ def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> tuple[Ar
 
     Raises :class:`~orthosis_cli.errors.SynthesisError` when the Riccati
     equation has no stabilising solution (or the solver fails numerically).
+
+    Parameters
+    ----------
+    A : array_like
+        Open-loop state matrix, 6x6 (see :func:`open_loop`).
+    B : array_like
+        Input matrix, 6x2.
+    Q : array_like
+        State weight, 6x6, symmetric positive (semi-)definite.
+    R : array_like
+        Input weight, 2x2, symmetric positive definite.
     """
     from scipy.linalg import solve_continuous_are
 

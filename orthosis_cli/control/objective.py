@@ -51,6 +51,8 @@ class ObjectiveConfig:
 
 @dataclass(frozen=True)
 class ObjectiveTerms:
+    """J of Eq. 18 and its parts: the real and imaginary eigenvalue terms and the three penalties."""
+
     J: float
     real_term: float
     imag_term: float
@@ -60,13 +62,16 @@ class ObjectiveTerms:
 
     @property
     def penalty(self) -> float:
+        r""":math:`\mathcal{P}`: the stability penalty plus the P and D limit penalties."""
         return self.stability_penalty + self.p_penalty + self.d_penalty
 
     @property
     def feasible(self) -> bool:
+        """No penalty: no eigenvalue with a positive real part and every gain within its limit."""
         return self.penalty == 0.0
 
     def as_dict(self) -> dict[str, float]:
+        """The terms by name, ``penalty`` included."""
         return {
             "J": self.J,
             "real_term": self.real_term,
@@ -89,11 +94,34 @@ def _limit_penalty(values: ArrayLike, limit: float) -> float:
 
 
 def gain_penalties(P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> tuple[float, float]:
+    r"""The gain-limit penalties of Eq. 19 on P and on D: :math:`10^6 (1 + |x|/\bar x)` per entry beyond its limit.
+
+    Parameters
+    ----------
+    P : array_like
+        Controller Jacobian :math:`\partial K/\partial q`, Nm/rad (2x3).
+    D : array_like
+        Controller Jacobian :math:`\partial K/\partial\dot q`, Nm s/rad (2x3).
+    cfg : ObjectiveConfig
+        Supplies the limits :math:`\bar P` and :math:`\bar D`.
+    """
     return _limit_penalty(P, cfg.p_limit_nm_per_rad), _limit_penalty(D, cfg.d_limit_nm_s_per_rad)
 
 
 def objective_terms(eigenvalues: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> ObjectiveTerms:
-    """The terms of J for closed-loop eigenvalues and controller Jacobians P, D (Eq. 18-19)."""
+    r"""The terms of J for closed-loop eigenvalues and controller Jacobians P, D (Eq. 18-19).
+
+    Parameters
+    ----------
+    eigenvalues : array_like
+        Closed-loop eigenvalues :math:`\lambda_k = R_k + i I_k`, 1/s, any shape.
+    P : array_like
+        Controller Jacobian :math:`\partial K/\partial q`, Nm/rad (2x3).
+    D : array_like
+        Controller Jacobian :math:`\partial K/\partial\dot q`, Nm s/rad (2x3).
+    cfg : ObjectiveConfig
+        The weights :math:`w_R, w_I` and the gain limits.
+    """
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
     R = lam.real.tolist()
     I = lam.imag.tolist()  # noqa: E741 - the paper's symbol
@@ -107,5 +135,17 @@ def objective_terms(eigenvalues: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: Obj
 
 
 def objective(A: ArrayLike, P: ArrayLike, D: ArrayLike, cfg: ObjectiveConfig) -> ObjectiveTerms:
-    """J for a closed-loop state matrix A and controller Jacobians P, D."""
+    r"""J for a closed-loop state matrix A and controller Jacobians P, D.
+
+    Parameters
+    ----------
+    A : array_like
+        Closed-loop state matrix, 6x6, whose eigenvalues enter J.
+    P : array_like
+        Controller Jacobian :math:`\partial K/\partial q`, Nm/rad (2x3).
+    D : array_like
+        Controller Jacobian :math:`\partial K/\partial\dot q`, Nm s/rad (2x3).
+    cfg : ObjectiveConfig
+        The weights :math:`w_R, w_I` and the gain limits.
+    """
     return objective_terms(np.linalg.eigvals(np.asarray(A, dtype=float)), P, D, cfg)

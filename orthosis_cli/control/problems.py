@@ -38,7 +38,13 @@ CARE_FAILURE_J = 1e15
 
 
 def is_stable(eig: Array) -> bool:
-    """Every eigenvalue strictly in the left half-plane."""
+    """Every eigenvalue strictly in the left half-plane.
+
+    Parameters
+    ----------
+    eig : ndarray
+        Closed-loop eigenvalues, any shape.
+    """
     return bool(np.all(eig.real < 0))
 
 
@@ -75,6 +81,17 @@ class MBCProblem:
 
     @classmethod
     def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> MBCProblem:
+        """The problem for one model: :func:`mbc_affine` flattened into ``c`` and ``W``.
+
+        Parameters
+        ----------
+        model : Model
+            The identified model, linearised about upright.
+        friction_mode : str
+            How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
+        objective : ObjectiveConfig
+            The weights and limits of Eq. 18-19.
+        """
         aff = mbc_affine(model, friction_mode)
         c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
         W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
@@ -85,16 +102,39 @@ class MBCProblem:
         return y[..., :36].reshape(*lead, 6, 6), y[..., 36:42].reshape(*lead, 2, 3), y[..., 42:].reshape(*lead, 2, 3)
 
     def value(self, x: Array) -> float:
+        """J of one gain vector: what the optimiser minimises.
+
+        Parameters
+        ----------
+        x : ndarray
+            The eight MBC gains in the order of ``MBC_GAIN_NAMES``, shape (8,).
+        """
         A, P, D = self._split(self.c + x @ self.W)
         return objective_terms(np.linalg.eigvals(A), P, D, self.objective).J
 
     def evaluate(self, x: ArrayLike) -> Evaluation:
+        """Everything the objective sees for one gain vector: J's terms, eigenvalues, A, P and D.
+
+        Parameters
+        ----------
+        x : array_like
+            The eight MBC gains in the order of ``MBC_GAIN_NAMES``, shape (8,).
+        """
         A, P, D = self._split(self.c + np.asarray(x, dtype=float) @ self.W)
         eig = np.linalg.eigvals(A)
         return Evaluation(objective_terms(eig, P, D, self.objective), eig, A, P, D)
 
     def feasible_batch(self, X: Array) -> NDArray[np.bool_]:
-        """Which rows of X (N x 8) meet every constraint of Eq. 19 (vectorised)."""
+        """Which rows of X (N x 8) meet every constraint of Eq. 19 (vectorised).
+
+        A row is feasible when every entry of P and D is within its limit and the closed loop is
+        strictly stable; the eigenvalues are computed only for rows within the limits.
+
+        Parameters
+        ----------
+        X : ndarray
+            Gain vectors, one a row, shape (N, 8).
+        """
         A, P, D = self._split(self.c + X @ self.W)
         cfg = self.objective
         p_ok = np.all(np.abs(P) <= cfg.p_limit_nm_per_rad, axis=(-2, -1))
@@ -125,15 +165,44 @@ class LQRProblem:
 
     @classmethod
     def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> LQRProblem:
+        """The problem for one model: the open loop (A, B) about upright.
+
+        Parameters
+        ----------
+        model : Model
+            The identified model, linearised about upright.
+        friction_mode : str
+            How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
+        objective : ObjectiveConfig
+            The weights and limits of Eq. 18-19.
+        """
         A, B = open_loop(linear_plant(model, friction_mode))
         return cls(A=A, B=B, objective=objective)
 
     def gain(self, x: ArrayLike) -> Array:
-        """K (2x6) of u = -K [q - q0; qdot]."""
+        """K (2x6) of u = -K [q - q0; qdot].
+
+        Raises :class:`~orthosis_cli.errors.SynthesisError` when the Riccati equation has no
+        stabilising solution.
+
+        Parameters
+        ----------
+        x : array_like
+            The 24 log-Cholesky weight variables (see ``weights_from_vector``).
+        """
         Q, R = weights_from_vector(x)
         return lqr_gain(self.A, self.B, Q, R)[0]
 
     def evaluate(self, x: ArrayLike) -> Evaluation:
+        """Everything the objective sees for one weight vector, the loop closed with its Riccati gain.
+
+        Raises :class:`~orthosis_cli.errors.SynthesisError` as :meth:`gain` does.
+
+        Parameters
+        ----------
+        x : array_like
+            The 24 log-Cholesky weight variables.
+        """
         K = self.gain(x)
         A = self.A - self.B @ K
         eig = np.linalg.eigvals(A)
@@ -142,6 +211,13 @@ class LQRProblem:
         return Evaluation(objective_terms(eig, P, D, self.objective), eig, A, P, D)
 
     def value(self, x: Array) -> float:
+        """J of one weight vector; :data:`CARE_FAILURE_J` if x is not finite or has no Riccati solution.
+
+        Parameters
+        ----------
+        x : ndarray
+            The 24 log-Cholesky weight variables, shape (24,).
+        """
         if not np.all(np.isfinite(x)):
             return CARE_FAILURE_J
         try:
@@ -150,6 +226,13 @@ class LQRProblem:
             return CARE_FAILURE_J
 
     def feasible_batch(self, X: Array) -> NDArray[np.bool_]:
+        """Which rows of X (N x 24) give a feasible, strictly stable loop; a failed Riccati solve counts as not.
+
+        Parameters
+        ----------
+        X : ndarray
+            Weight vectors, one a row, shape (N, 24).
+        """
         out = np.zeros(len(X), dtype=bool)
         for i, x in enumerate(X):
             try:

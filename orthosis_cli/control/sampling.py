@@ -39,6 +39,15 @@ class Proposal:
     volume: float
 
     def draw(self, rng: np.random.Generator, n: int) -> Array:
+        """``n`` candidates uniform on the parallelepiped, one a row, shape (n, len(offset)).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The sampler's stream.
+        n : int
+            Number of candidates.
+        """
         u = rng.uniform(-1.0, 1.0, size=(n, self.T.shape[1]))
         return self.offset + u @ self.T.T
 
@@ -49,6 +58,13 @@ def mbc_proposal(problem: MBCProblem, bounds: tuple[float, float]) -> Proposal:
     Each choice of eight of the twelve entries of P and D whose map from the
     gains is invertible bounds the gains to a parallelepiped containing every
     point that meets the limits; its volume is prod(2 limit) / |det|.
+
+    Parameters
+    ----------
+    problem : MBCProblem
+        Supplies the affine map from the gains to the entries of P and D, and their limits.
+    bounds : (float, float)
+        Lower and upper bound of every gain (the box ``[lo, hi]^8``).
     """
     lo, hi = bounds
     n = problem.n_variables

@@ -35,11 +35,27 @@ class ScreenVerdict(Protocol):
         ...
 
     def summary(self, chosen: int, lowest: int, lowest_J: float) -> dict[str, Any]:
-        """The verdict on the chosen start and on the lowest-J start, for ``--json``."""
+        """The verdict on the chosen start and on the lowest-J start, for ``--json``.
+
+        Parameters
+        ----------
+        chosen : int
+            Index of the start selection chose.
+        lowest : int
+            Index of the start with the lowest J, screened or not.
+        lowest_J : float
+            That start's J.
+        """
         ...
 
     def write_h5(self, group: Any) -> None:
-        """Store the per-start verdicts in an HDF5 group."""
+        """Store the per-start verdicts in an HDF5 group.
+
+        Parameters
+        ----------
+        group : h5py.Group
+            The group the verdicts go under (the synthesis artefact's ``starts``).
+        """
         ...
 
 

@@ -255,13 +255,30 @@ def synthesize(
 
 
 def yaml_path_for(out: str | Path) -> Path:
-    """The default YAML copy of a synthesis artefact: same folder and stem, ``.yaml``."""
+    """The default YAML copy of a synthesis artefact: same folder and stem, ``.yaml``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The HDF5 synthesis artefact (``--out``).
+    """
     return Path(out).with_suffix(".yaml")
 
 
 def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: bool) -> tuple[Path, Path]:
-    """Check both outputs before any work: ``out`` is HDF5, the YAML copy differs from it, neither exists."""
+    """Check both outputs before any work: ``out`` is HDF5, the YAML copy differs from it, neither exists.
 
+    Returns the two paths; the folders are created if missing.
+
+    Parameters
+    ----------
+    out : str or Path
+        The HDF5 synthesis artefact (``--out``), suffix ``.h5``.
+    yaml_out : str or Path, optional
+        The YAML copy of the gains (``--yaml-out``); ``None`` means :func:`yaml_path_for` of ``out``.
+    overwrite : bool
+        Allow replacing existing files.
+    """
     out_p = Path(out)
     if not artefacts.has_hdf5_suffix(out_p):
         raise ConfigError(f"{out_p}: --out must be an HDF5 file (.h5); the YAML copy goes to --yaml-out")
@@ -284,6 +301,20 @@ def write_result(
 
     Both are written atomically, and neither is renamed into place unless both
     were written completely.
+
+    Parameters
+    ----------
+    result : SynthesisResult
+        The multistart's outcome: every start, the chosen one and its controller spec.
+    out : str or Path
+        The HDF5 artefact, suffix ``.h5``.
+    yaml_out : str or Path, optional
+        The YAML gains; ``None`` means :func:`yaml_path_for` of ``out``.
+    inputs : sequence of str, Path or None
+        The files the synthesis read (model, config), recorded with their SHA-256 in both
+        headers; ``None`` entries are skipped.
+    overwrite : bool
+        Allow replacing existing files.
     """
     import yaml
 
