@@ -35,22 +35,52 @@ class ClosedLoop:
         self.controller = controller
 
     def torques(self, x: ArrayLike) -> Array:
-        """Actuator torques [u2, u3] before saturation, (..., 2)."""
+        """Actuator torques [u2, u3] before saturation, (..., 2).
+
+        Parameters
+        ----------
+        x : array_like
+            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+        """
         xa = np.asarray(x, dtype=float)
         return self.controller.torques(xa[..., :3], xa[..., 3:])
 
     def accel(self, x: ArrayLike) -> Array:
+        """Joint accelerations qdd (rad/s^2, shape (..., 3)) under the controller's torques, saturated by the plant.
+
+        Parameters
+        ----------
+        x : array_like
+            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+        """
         xa = np.asarray(x, dtype=float)
         q, qd = xa[..., :3], xa[..., 3:]
         return self.plant.accel(q, qd, self.controller.torques(q, qd))
 
     def rhs(self, t: float, x: ArrayLike) -> Array:
-        """``f(t, x)`` for any batch shape (..., 6); also accepts scipy's flat (6,) state."""
+        """``f(t, x)`` for any batch shape (..., 6); also accepts scipy's flat (6,) state.
+
+        Parameters
+        ----------
+        t : float
+            Time, s; not used (the closed loop is autonomous), there for the integrators' signature.
+        x : array_like
+            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+        """
         xa = np.asarray(x, dtype=float)
         return np.concatenate([xa[..., 3:], self.accel(xa)], axis=-1)
 
     def outputs(self, x: ArrayLike) -> dict[str, Array]:
-        """qdd, applied torques [u1, u2, u3], ZMP and momentum L at states (..., 6)."""
+        """qdd, applied torques [u1, u2, u3], ZMP and momentum L at states (..., 6).
+
+        Keys ``qdd`` (rad/s^2), ``u`` (Nm, the foot torque and the saturated actuator torques),
+        ``zmp`` (m from the ankle, anterior-positive) and ``L`` (kg m^2/s, about the ankle).
+
+        Parameters
+        ----------
+        x : array_like
+            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+        """
         xa = np.asarray(x, dtype=float)
         q, qd = xa[..., :3], xa[..., 3:]
         u_act = self.controller.torques(q, qd)
@@ -69,6 +99,19 @@ def rk4(f: Callable[[float, Array], Array], x0: ArrayLike, dt: float, n_steps: i
     """Classical fixed-step RK4 of ``f`` from ``x0`` (any batch shape); returns every ``every``-th state.
 
     The output has shape ``(n_steps // every + 1, *x0.shape)`` and starts with ``x0``.
+
+    Parameters
+    ----------
+    f : callable
+        Right-hand side ``f(t, x) -> xdot``, returning an array of ``x``'s shape.
+    x0 : array_like
+        Initial state, any batch shape (e.g. (..., 6)).
+    dt : float
+        Step, s.
+    n_steps : int
+        Number of steps; the last state is at ``n_steps * dt``.
+    every : int
+        Keep every ``every``-th state (the output's sample interval in steps).
     """
     x = np.array(x0, dtype=float)
     out = np.empty((n_steps // every + 1, *x.shape))

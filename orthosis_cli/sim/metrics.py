@@ -36,6 +36,12 @@ class MetricThresholds:
 
 @dataclass(frozen=True)
 class Metrics:
+    """Metrics of one trajectory: settling time, peak torques, ZMP range and time outside, and the failures.
+
+    ``hyperextended``, ``zmp_exit`` and ``destabilised`` are the three failures of Sect. 4.2, judged
+    against :class:`MetricThresholds` and the support region.
+    """
+
     settling_time_s: float  # NaN when it never settles
     peak_torque_knee_nm: float
     peak_torque_hip_nm: float
@@ -49,12 +55,26 @@ class Metrics:
     destabilised: bool
 
     def as_dict(self) -> dict[str, Any]:
+        """The metrics by name, NaN (never settled) as None so that the result is valid JSON."""
         d = asdict(self)
         return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
 
 
 def settling_time(t: ArrayLike, q: ArrayLike, band_deg: float = 2.0) -> Array:
-    """First time after which every joint stays within ``band_deg`` of upright (NaN if never)."""
+    """First time after which every joint stays within ``band_deg`` of upright (NaN if never).
+
+    A trajectory that never leaves the band settles at ``t[0]``; one still outside at its last
+    sample has not settled.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, shape (T,).
+    q : array_like
+        Joint angles, rad, shape (..., T, 3).
+    band_deg : float
+        Half-width of the settling band about upright, deg, applied to each joint.
+    """
     ta = np.asarray(t, dtype=float)
     dev = np.abs(np.asarray(q, dtype=float) - Q0).max(axis=-1)  # (..., T)
     outside = dev > math.radians(band_deg)
@@ -69,7 +89,17 @@ def settling_time(t: ArrayLike, q: ArrayLike, band_deg: float = 2.0) -> Array:
 
 
 def time_outside(t: ArrayLike, inside: ArrayLike) -> Array:
-    """Total time with ``inside`` False, each sample weighted by its share of the time grid."""
+    """Total time with ``inside`` False, each sample weighted by its share of the time grid.
+
+    The weights are :func:`numpy.gradient` of ``t`` (half the intervals either side of a sample).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, shape (T,).
+    inside : array_like
+        Whether each sample is inside (e.g. the ZMP in the support region), bool, shape (..., T).
+    """
     ta = np.asarray(t, dtype=float)
     w = np.gradient(ta) if ta.size > 1 else np.zeros_like(ta)
     return np.asarray(np.sum(np.where(np.asarray(inside), 0.0, w), axis=-1))
@@ -83,7 +113,26 @@ def compute(
     support: tuple[float, float],
     thresholds: MetricThresholds = MetricThresholds(),
 ) -> dict[str, Array]:
-    """Batched metrics as arrays of the batch shape."""
+    """Batched metrics as arrays of the batch shape.
+
+    Keys as the fields of :class:`Metrics`.  Hyperextension is a positive knee angle q2; a run is
+    destabilised when any joint goes beyond ``destabilised_deg`` of upright.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, shape (T,).
+    q : array_like
+        Joint angles, rad, shape (..., T, 3).
+    u : array_like
+        Actuator torques [u2, u3] (knee, hip), Nm, shape (..., T, 2).
+    zmp : array_like
+        ZMP, m from the ankle, anterior-positive, shape (..., T).
+    support : (float, float)
+        Heel and toe ends of the support region, m, in the ZMP's coordinate.
+    thresholds : MetricThresholds
+        The settling band and the hyperextension and destabilisation thresholds.
+    """
     qa = np.asarray(q, dtype=float)
     ua = np.abs(np.asarray(u, dtype=float))
     za = np.asarray(zmp, dtype=float)
@@ -116,7 +165,23 @@ def trajectory_metrics(
     support: tuple[float, float],
     thresholds: MetricThresholds = MetricThresholds(),
 ) -> Metrics:
-    """Metrics of one trajectory (no batch axes)."""
+    """Metrics of one trajectory (no batch axes).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, shape (T,).
+    q : array_like
+        Joint angles, rad, shape (T, 3).
+    u : array_like
+        Actuator torques [u2, u3] (knee, hip), Nm, shape (T, 2).
+    zmp : array_like
+        ZMP, m from the ankle, anterior-positive, shape (T,).
+    support : (float, float)
+        Heel and toe ends of the support region, m.
+    thresholds : MetricThresholds
+        The settling band and the hyperextension and destabilisation thresholds.
+    """
     d = compute(t, q, u, zmp, support, thresholds)
     vals: dict[str, Any] = {}
     for k, v in d.items():

@@ -106,7 +106,13 @@ class ScreenResult:
     config: ScreenConfig = field(default_factory=ScreenConfig)
 
     def outcomes_of(self, i: int) -> list[str]:
-        """Outcome names of start ``i``'s runs (``not_screened`` when it was not run)."""
+        """Outcome names of start ``i``'s runs (``not_screened`` when it was not run).
+
+        Parameters
+        ----------
+        i : int
+            Start index (a row of the result).
+        """
         return ["not_screened" if c == NOT_SCREENED else SCREEN_OUTCOMES[c] for c in self.outcome[i]]
 
     def counts(self) -> dict[str, int]:
@@ -119,7 +125,15 @@ class ScreenResult:
         return describe_counts(self.counts())
 
     def of_start(self, i: int) -> dict[str, Any]:
-        """Start ``i``'s outcomes, peaks, settling times, ZMP ranges and verdict."""
+        """Start ``i``'s outcomes, peaks, settling times, ZMP ranges and verdict.
+
+        A settling time of None: the run never settled (or was not screened).
+
+        Parameters
+        ----------
+        i : int
+            Start index (a row of the result).
+        """
         return {
             "outcomes": self.outcomes_of(i),
             "peak_torque_nm": self.peak_torque_nm[i].tolist(),
@@ -129,7 +143,17 @@ class ScreenResult:
         }
 
     def summary(self, chosen: int, lowest: int, lowest_J: float) -> dict[str, Any]:
-        """The verdict on the chosen start and on the lowest-J start, for ``--json``."""
+        """The verdict on the chosen start and on the lowest-J start, for ``--json``.
+
+        Parameters
+        ----------
+        chosen : int
+            Index of the start selection chose.
+        lowest : int
+            Index of the start with the lowest J, screened or not.
+        lowest_J : float
+            That start's J.
+        """
         sc = self.config
         return {
             "initial_conditions_deg": sc.initial_conditions,
@@ -143,7 +167,13 @@ class ScreenResult:
         }
 
     def write_h5(self, group: Any) -> None:
-        """Store every start's runs as ``group/screen``."""
+        """Store every start's runs as ``group/screen``.
+
+        Parameters
+        ----------
+        group : h5py.Group
+            The parent group (the synthesis artefact's ``starts``).
+        """
         sc = self.config
         scr = group.create_group("screen")
         scr.attrs["description"] = (
@@ -158,7 +188,13 @@ class ScreenResult:
 
 
 def describe_counts(counts: dict[str, int]) -> str:
-    """``"12 both, 3 destabilised, ..."`` from outcome counts."""
+    """``"12 both, 3 destabilised, ..."`` from outcome counts.
+
+    Parameters
+    ----------
+    counts : dict of str to int
+        Number of runs per outcome name, in the order to show.
+    """
     return ", ".join(f"{n} {name}" for name, n in counts.items()) or "no start was feasible and stable"
 
 

@@ -60,7 +60,13 @@ class InitialCondition:
             finite(v, f"velocities_deg_s[{i}]")
 
     def state(self, model: Model) -> Array:
-        """x0 = [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s); raises ModelError without a balanced ankle."""
+        """x0 = [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s); raises ModelError without a balanced ankle.
+
+        Parameters
+        ----------
+        model : Model
+            The identified model; solves Eq. 21 for the ankle when ``ankle_deg`` is null.
+        """
         knee = math.radians(self.knee_deg)
         hip = math.radians(self.hip_deg)
         if self.ankle_deg is None:
@@ -132,6 +138,13 @@ class Trajectory:
 
 
 def sample_times(cfg: SimulateConfig) -> Array:
+    """Output sample times, s: 0 to ``duration_s`` inclusive at ``integrator.sample_rate_hz``.
+
+    Parameters
+    ----------
+    cfg : SimulateConfig
+        Horizon and sample rate.
+    """
     n = round(cfg.duration_s * cfg.integrator.sample_rate_hz)
     return np.arange(n + 1) / cfg.integrator.sample_rate_hz
 
@@ -168,7 +181,17 @@ def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
 
 
 def simulate(model: Model, controller: Controller, cfg: SimulateConfig = SimulateConfig()) -> Trajectory:
-    """Simulate the closed loop from ``cfg.initial`` for ``cfg.duration_s`` and compute the metrics."""
+    """Simulate the closed loop from ``cfg.initial`` for ``cfg.duration_s`` and compute the metrics.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model: the plant, its balanced start and its support region.
+    controller : Controller
+        The control law on knee and hip.
+    cfg : SimulateConfig
+        Initial condition, horizon, plant options, integrator and metric thresholds.
+    """
     loop = ClosedLoop(Plant(model, cfg.plant), controller)
     x0 = cfg.initial.state(model)
     t = sample_times(cfg)
@@ -195,7 +218,19 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
 
 
 def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: bool = False) -> Path:
-    """Write a trajectory artefact (kind ``orthosis/trajectory``)."""
+    """Write a trajectory artefact (kind ``orthosis/trajectory``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 file to write.
+    traj : Trajectory
+        The sampled trajectory and its metrics.
+    prov : Provenance
+        The artefact's kind and provenance, written as root attributes.
+    overwrite : bool
+        Replace an existing file.
+    """
     with artefacts.write_h5(path, prov, overwrite) as fh:
         fh["t"] = traj.t
         fh["t"].attrs["units"] = "s"
@@ -224,7 +259,13 @@ def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: b
 
 
 def read_trajectory(path: str | Path) -> Trajectory:
-    """A :class:`Trajectory` from an ``orthosis/trajectory`` artefact."""
+    """A :class:`Trajectory` from an ``orthosis/trajectory`` artefact.
+
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 file that ``orthosis simulate --out`` wrote.
+    """
     with artefacts.open_h5(path, TRAJECTORY_KIND) as fh:
         try:
             d = json.loads(fh["metrics"].attrs["json"])

@@ -109,6 +109,7 @@ class ViabilityConfig:
 
     @property
     def n_steps(self) -> int:
+        """RK4 steps per cell: ``duration_s / engine.dt_s``."""
         return round(self.duration_s / self.engine.dt_s)
 
 
@@ -116,7 +117,17 @@ class ViabilityConfig:
 
 
 def initial_states(model: Model, knee_deg: Array, hip_deg: Array) -> Array:
-    """Balanced initial states at rest for flat arrays of knee/hip angles, (n, 6); NaN rows: none."""
+    """Balanced initial states at rest for flat arrays of knee/hip angles, (n, 6); NaN rows: none.
+
+    The ankle angle solves Eq. 21; where no admissible ankle angle exists, q1 is NaN.
+
+    Parameters
+    ----------
+    model : Model
+        The identified model.
+    knee_deg, hip_deg : array_like
+        Knee and hip angles of each cell, deg from upright, flat arrays of the same length.
+    """
     knee = np.radians(np.asarray(knee_deg, dtype=float))
     hip = np.radians(np.asarray(hip_deg, dtype=float))
     q1 = model.balanced_ankle_or_nan(knee, hip)
@@ -152,7 +163,20 @@ def engine_settings(cfg: ViabilityConfig, *, stop_at_failure: bool = False) -> A
 
 
 def classify(raw: Array, X0: Array, cfg: ViabilityConfig) -> dict[str, Array]:
-    """Outcome codes and per-cell maps from :func:`run_cells` rows (NaN rows of X0: no balanced IC)."""
+    """Outcome codes and per-cell maps from :func:`run_cells` rows (NaN rows of X0: no balanced IC).
+
+    A destabilised cell is ``destabilised`` whatever else happened, and has no settling time.
+
+    Parameters
+    ----------
+    raw : ndarray
+        Result rows of :func:`~orthosis_cli.sim.kernel.run_cells` (columns ``CELL_FIELDS``), one per
+        row of ``X0`` with a balanced ankle, in order.
+    X0 : ndarray
+        Every cell's initial state, (n, 6); q1 NaN where there is no balanced ankle.
+    cfg : ViabilityConfig
+        The thresholds, the horizon and the step.
+    """
     n = X0.shape[0]
     th = cfg.thresholds
     ok = ~np.isnan(X0[:, 0])
@@ -245,6 +269,23 @@ def reference_cells(
     torques and ZMP.  ``compiled_rhs`` integrates the compiled right-hand side
     (pinned to ``Plant.accel`` + ``controller.torques``) for speed; otherwise the
     numpy path itself.
+
+    Parameters
+    ----------
+    model : Model
+        The plant model (and the controller's).
+    controller : Controller
+        The controller.
+    cfg : ViabilityConfig
+        Horizon, step (the sample interval), plant options and thresholds (its grid is not used).
+    knee_deg, hip_deg : array_like
+        Initial knee and hip angles of each cell, deg from upright.
+    method : str
+        The ``solve_ivp`` method.
+    rtol, atol : float
+        The ``solve_ivp`` relative and absolute tolerances.
+    compiled_rhs : bool
+        Integrate the compiled right-hand side rather than the numpy closed loop.
     """
     from scipy.integrate import solve_ivp
 

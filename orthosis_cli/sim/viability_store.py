@@ -64,6 +64,17 @@ class RunIdentity:
 
     @classmethod
     def of(cls, model: Model, controller_yaml: str, cfg: ViabilityConfig) -> RunIdentity:
+        """The identity of a run: SHA-256 of the grid axes, the config, the model and the controller.
+
+        Parameters
+        ----------
+        model : Model
+            The plant model (its own digest).
+        controller_yaml : str
+            The controller spec as YAML text, hashed as given.
+        cfg : ViabilityConfig
+            The map's config; its grid also fixes the number of chunks.
+        """
         knee, hip = cfg.grid.axes()
         n = knee.size * hip.size
         return cls(
@@ -75,6 +86,7 @@ class RunIdentity:
         )
 
     def attrs(self) -> dict[str, Any]:
+        """The identity as HDF5 root attributes."""
         return {
             "grid_sha256": self.grid_sha256,
             "config_sha256": self.config_sha256,
@@ -85,6 +97,15 @@ class RunIdentity:
 
     @classmethod
     def from_attrs(cls, attrs: Any, path: Path) -> RunIdentity:
+        """The identity recorded in a viability file; :class:`ArtefactError` if an attribute is missing.
+
+        Parameters
+        ----------
+        attrs : h5py.AttributeManager or mapping
+            The file's root attributes.
+        path : Path
+            The file, named in the error.
+        """
         try:
             return cls(
                 grid_sha256=str(attrs["grid_sha256"]),
@@ -97,6 +118,13 @@ class RunIdentity:
             raise ArtefactError(f"{path}: viability artefact lacks the {exc} attribute") from None
 
     def mismatch(self, other: RunIdentity) -> str | None:
+        """What differs first (``grid``, ``config``, ``model``, ``controller`` or ``chunking``), None if nothing.
+
+        Parameters
+        ----------
+        other : RunIdentity
+            The identity to compare with.
+        """
         for name, what in (
             ("grid_sha256", "grid"),
             ("config_sha256", "config"),
@@ -110,7 +138,13 @@ class RunIdentity:
 
 
 def parse_shard(text: str | None) -> tuple[int, int]:
-    """``K/N`` (1-based) -> (K, N); None -> (1, 1)."""
+    """``K/N`` (1-based) -> (K, N); None -> (1, 1).
+
+    Parameters
+    ----------
+    text : str, optional
+        The ``--shard`` value, e.g. ``3/8``; None for an unsharded run.
+    """
     if text is None:
         return 1, 1
     k, sep, n = text.partition("/")
@@ -124,11 +158,27 @@ def parse_shard(text: str | None) -> tuple[int, int]:
 
 
 def shard_chunks(n_chunks: int, shard: tuple[int, int]) -> list[int]:
+    """The chunk indices shard ``K/N`` computes: those with ``chunk % N == K - 1``, ascending.
+
+    Parameters
+    ----------
+    n_chunks : int
+        Number of chunks of the whole map.
+    shard : (int, int)
+        ``(K, N)``, 1-based, as :func:`parse_shard` returns.
+    """
     k, n = shard
     return [c for c in range(n_chunks) if c % n == k - 1]
 
 
 def partial_path(out: Path) -> Path:
+    """Where a run streams its chunks before the rename: ``OUT.partial.h5`` next to ``out``.
+
+    Parameters
+    ----------
+    out : Path
+        The map's final path.
+    """
     return out.with_name(out.stem + ".partial" + out.suffix)
 
 
@@ -216,6 +266,33 @@ def run(
     ``stop_after`` stops (as Ctrl-C does) after that many chunks finished in
     this call, raising :class:`InterruptedRunError`; it makes interruption
     deterministic for tests.
+
+    Parameters
+    ----------
+    model : Model
+        The plant model (and the controller's).
+    controller : Controller
+        The controller.
+    cfg : ViabilityConfig
+        Grid, horizon, plant options, thresholds, engine options and chunk size.
+    out : str or Path
+        The viability artefact; its folder must exist.
+    prov : Provenance
+        Kind and provenance, written as root attributes of a new partial file.
+    controller_yaml : str
+        The controller spec as YAML text, part of the :class:`RunIdentity` a resume must match.
+    executor : Executor, optional
+        Runs the chunks (:mod:`orthosis_cli.parallel`); None runs them in this process.
+    shard : (int, int)
+        ``(K, N)`` from :func:`parse_shard`; (1, 1) computes the whole map.
+    resume : bool
+        Continue an existing ``OUT.partial.h5`` of the same run and shard.
+    overwrite : bool
+        Replace an existing ``out``, and discard an existing partial file unless resuming.
+    progress : callable, optional
+        ``progress(done, total)`` over this shard's chunks, those kept from before included.
+    stop_after : int, optional
+        Interrupt after this many chunks finished in this call.
     """
     import h5py
 
@@ -298,7 +375,22 @@ def run(
 
 
 def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: bool = False) -> ViabilityRun:
-    """Combine shard files of one map into one artefact, identical to an unsharded run."""
+    """Combine shard files of one map into one artefact, identical to an unsharded run.
+
+    Every shard must be complete, of the same :class:`RunIdentity` and split, and together they must
+    cover every chunk exactly once.
+
+    Parameters
+    ----------
+    shards : sequence of str or Path
+        The shard files, as ``viability --shard K/N`` wrote them.
+    out : str or Path
+        The merged artefact.
+    prov : Provenance
+        Kind and provenance of the merged file; its ``config_yaml`` is replaced by the shards' config.
+    overwrite : bool
+        Replace an existing ``out``.
+    """
     import h5py
 
     if not shards:
@@ -398,7 +490,13 @@ class ViabilityMap:
 
 
 def read_map(path: str | Path) -> ViabilityMap:
+    """Read an ``orthosis/viability`` artefact.
 
+    Parameters
+    ----------
+    path : str or Path
+        The HDF5 file that ``orthosis viability --out`` or ``orthosis merge`` wrote.
+    """
     with artefacts.open_h5(path, VIABILITY_KIND) as fh:
         try:
             fr = {k: float(v) for k, v in fh["fractions"].attrs.items() if k in OUTCOME_NAMES}
