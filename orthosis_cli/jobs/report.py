@@ -332,7 +332,17 @@ def _dominant_failure(path: Path) -> str:
 
 
 def section_design(out: Path) -> list[str]:
-    """Issue: gains designed on the nonlinear plant against the paper's and pole placement's."""
+    """Issue: gains designed on the nonlinear plant against the paper's and pole placement's.
+
+    One row per compared controller (``cmp_*_grid.h5``, ``cmp_*_held.h5``, ``cmp_*_sim.json``,
+    ``cmp_*_analyze.json``) and a paragraph per design (``design_mbc.json``, ``design_lqr.json``).
+    Empty when the folder has no ``cmp_design_mbc_grid.json``.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     if not (out / "cmp_design_mbc_grid.json").exists():
         return []
     lines = [
@@ -387,7 +397,15 @@ def section_design(out: Path) -> list[str]:
 
 
 def section_robustness(out: Path) -> list[str]:
-    """Issue: the robustness of every compared controller, one column per criterion."""
+    """Issue: the robustness of every compared controller, one column per criterion.
+
+    Read from the ``rob_*.json`` summaries; empty when the folder has none.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     from orthosis_cli.sim.robustness import CRITERIA
 
     found = {name: d for name, _ in sum(COMPARED.values(), ()) if (d := _json(out, f"rob_{name}")) is not None}
@@ -429,7 +447,16 @@ def section_robustness(out: Path) -> list[str]:
 
 
 def robustness_figures(out: Path) -> None:
-    """The bar chart of every robustness artefact in ``out`` and each one's robust map."""
+    """The bar chart of every robustness artefact in ``out`` and each one's robust map.
+
+    Reads ``rob_*.h5`` and writes ``robustness.png`` and ``robust_map_*.png`` (for artefacts with a
+    map) into the same folder; nothing when there is no robustness artefact.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
     from orthosis_cli.plots.robustness import robust_map_figure, robustness_figure
     from orthosis_cli.sim.robustness_store import read
 
