@@ -50,6 +50,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check orthosis_cli tests benchmarks
 	$(BIN)/mypy
 	$(BIN)/lint-imports
+	$(BIN)/pytest -q -p no:cacheprovider tests/test_docstrings.py
 
 format: $(STAMP)
 	$(BIN)/ruff format orthosis_cli tests benchmarks

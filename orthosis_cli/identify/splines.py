@@ -96,6 +96,7 @@ class SmoothingSpline:
             self._spline = make_smoothing_spline(x, yy, w=w, lam=lam)
 
     def __call__(self, t: ArrayLike, nu: int = 0) -> Array:
+        """The spline's ``nu``-th derivative at times ``t``."""
         return np.asarray(self._spline(np.asarray(t, dtype=float), nu))
 
     def derivatives(self, t: ArrayLike) -> tuple[Array, Array, Array]:

@@ -332,7 +332,7 @@ def _dominant_failure(path: Path) -> str:
 
 
 def section_design(out: Path) -> list[str]:
-    """Issue: gains designed on the nonlinear plant against the paper's and pole placement's.
+    """The viability designs against the paper's gains and pole placement's (`synthesize --objective viability`).
 
     One row per compared controller (``cmp_*_grid.h5``, ``cmp_*_held.h5``, ``cmp_*_sim.json``,
     ``cmp_*_analyze.json``) and a paragraph per design (``design_mbc.json``, ``design_lqr.json``).
@@ -397,7 +397,7 @@ def section_design(out: Path) -> list[str]:
 
 
 def section_robustness(out: Path) -> list[str]:
-    """Issue: the robustness of every compared controller, one column per criterion.
+    """The robustness of every compared controller, one column per criterion (`orthosis robustness`).
 
     Read from the ``rob_*.json`` summaries; empty when the folder has none.
 

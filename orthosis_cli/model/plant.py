@@ -1,7 +1,7 @@
 r"""The plant of Fig. 8: pendulum + prosthetic foot + non-nominal terms, driven at knee and hip.
 
-This is the one dynamics code path that ``simulate``, ``viability`` and the
-rig's device all step:
+This is the reference dynamics path of the project:
+
 
 .. math::
 
@@ -10,6 +10,12 @@ rig's device all step:
 with the foot torque :math:`u_1 = -M_a`, the actuator torques :math:`u_2, u_3`
 (optionally saturated) and the non-nominal terms :math:`F` of Eq. 12 acting
 against the motion.  Each term can be switched off.
+
+The compiled engine (:mod:`orthosis_cli.sim.kernel`, C) carries a copy of these equations because
+a viability cell on it costs about 1/350 of ``solve_ivp`` on a scalar Python right-hand side
+(``benchmarks/bench_viability.py``);
+``simulate``'s RK4, ``viability``, ``robustness``, the designs and the rig's device step that copy.
+``tests/test_integrate.py`` pins it to :meth:`Plant.accel` at random states for every plant option.
 """
 
 from __future__ import annotations

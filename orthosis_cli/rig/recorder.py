@@ -184,6 +184,7 @@ class Trace:
         self.writer: can.Listener = can.CanutilsLogWriter(str(path)) if fmt == "log" else can.ASCWriter(str(path))
 
     def __call__(self, msg: can.Message) -> None:
+        """Log one frame (stamped with the wall clock when the bus gave it no time)."""
         if not msg.timestamp:
             import time
 
