@@ -31,10 +31,14 @@ endif
 PAPER_MODEL := configs/paper/model.yaml
 # the controllers compared on the shipped model: the paper's, pole placement's and the designs
 COMPARED := paper_mbc paper_lqr synth_mbc synth_lqr design_mbc design_lqr
+# Sect. 6's future-work controllers (configs/paper), and the pole-placement starts without the foot spring
+VARIANTS := mbc_integral lqr_integral mbc_third
+NOFOOT_STARTS ?= 30
+NOFOOT_BUDGET ?= 5000
 
 all: test
 
-$(STAMP): pyproject.toml setup.py orthosis_cli/sim/_kernel.c
+$(STAMP): pyproject.toml setup.py orthosis_cli/sim/_kernel.c orthosis_cli/sim/_kernel_lanes.h
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
@@ -115,6 +119,31 @@ reproduce: $(STAMP)
 	  $(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --json > $(OUT)/cmp_$${c}_analyze.json && \
 	  $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml \
 	    --map $(ROBUST_SET) --out $(OUT)/rob_$$c.h5 --overwrite --json > $(OUT)/rob_$$c.json || exit 1; \
+	done
+	# beyond the paper: the future-work controllers of Sect. 6 (integral action, the third condition), with
+	# and without the foot spring, and pole placement on the pendulum without it
+	for c in $(VARIANTS); do cp configs/paper/$$c.yaml $(OUT)/$$c.yaml; done
+	for c in paper_mbc paper_lqr $(VARIANTS); do \
+	  for p in foot nofoot; do \
+	    if [ $$p = foot ]; then s=""; else s="--set plant.ankle_stiffness=false"; fi; \
+	    $(ORTHOSIS) simulate --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/simulate.yaml $$s \
+	      --out $(OUT)/var_$${p}_$${c}_sim.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_sim.json && \
+	    $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml $$s \
+	      --out $(OUT)/var_$${p}_$${c}_grid.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_grid.json && \
+	    $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml $$s \
+	      --out $(OUT)/var_$${p}_$${c}_rob.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_rob.json && \
+	    $(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml \
+	      $$(if [ $$p = nofoot ]; then echo --set ankle_stiffness=false; fi) --json > $(OUT)/var_$${p}_$${c}_analyze.json || exit 1; \
+	  done; \
+	done
+	# pole placement without the foot spring: a start must be stable within Eq. 19's gain limits; the
+	# synthesis exits 6 when no sample is (its message and exit code are kept for the report)
+	for t in mbc lqr; do \
+	  $(ORTHOSIS) synthesize --model $(PAPER_MODEL) --type $$t --config configs/paper/synthesize_$$t.yaml --seed 0 \
+	    --set ankle_stiffness=false --set screen.plant.ankle_stiffness=false --set starts=$(NOFOOT_STARTS) \
+	    --set selection=lowest-J-stable-feasible --set sampling_budget=$(NOFOOT_BUDGET) \
+	    --out $(OUT)/nofoot_synth_$$t.h5 --overwrite --json > $(OUT)/nofoot_synth_$$t.json 2> $(OUT)/nofoot_synth_$$t.err; \
+	  echo $$? > $(OUT)/nofoot_synth_$$t.rc; \
 	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \

@@ -238,6 +238,9 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         args = get_args(tp)
         if value is None and type(None) in args:
             return None
+        alternatives = [a for a in args if a is not type(None)]
+        if len(alternatives) == 1:  # an optional field: its own error says more than "expected X or null"
+            return _convert(value, alternatives[0], where)
         errors = []
         for arg in args:
             if arg is type(None):

@@ -107,9 +107,10 @@ def test_foot_shank_fixture_rests_where_the_foot_balances_the_bench_load(model: 
 
 def test_compiled_standing_step_matches_the_numpy_plant_for_two_different_legs(model: Model) -> None:
     # asymmetric legs and the extra Coulomb friction: every parameter row of the packed plant is used
-    left, right = leg_params(Truth(legs=LegsTruth(right_phi_scale=1.1, right_friction_scale=0.8)), model.params)
-    fast = Legs(left, right, "standing", Truth())
-    ref = Legs(left, right, "standing", Truth(), compiled=False)
+    legs = LegsTruth(right_phi_scale=1.1, right_friction_scale=0.8, coupling="independent")
+    left, right = leg_params(Truth(legs=legs), model.params)
+    fast = Legs(left, right, "standing", Truth(legs=legs))
+    ref = Legs(left, right, "standing", Truth(legs=legs), compiled=False)
     rng = np.random.default_rng(4)
     for _ in range(20):
         # the same state and torque on both legs, so the legs differ only by their parameters
@@ -170,3 +171,27 @@ def test_chatter_guard_scales_a_joint_briefly_after_an_acceleration_spike() -> N
     assert outs[12][0][0, 1] == pytest.approx(10.0 * h.guard_scale)
     assert outs[12][0][0, 0] == 10.0 and outs[12][0][1, 1] == 10.0  # only that joint
     assert not outs[-1][1].any()
+
+
+def test_rigidly_coupled_legs_move_as_one_pendulum_of_their_mean_parameters_and_torques(model: Model) -> None:
+    from orthosis_cli.rig.fixtures import mean_params
+
+    truth = Truth(legs=LegsTruth(right_phi_scale=1.2, right_friction_scale=0.5))  # coupling: rigid, the default
+    left, right = leg_params(truth, model.params)
+    legs = Legs(left, right, "standing", truth)
+    one = Plant(Model(mean_params(left, right)), PlantOptions())
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = np.tile(np.array([math.pi / 2, 0.0, 0.0]) + rng.uniform(-0.5, 0.5, 3), (2, 1))
+        qd = np.tile(rng.uniform(-2.0, 2.0, 3), (2, 1))
+        u = rng.uniform(-10.0, 10.0, (2, 2))  # the legs command different torques
+        qdd = legs.accel(q, qd, u)
+        want = one.accel(q[0], qd[0], u.mean(axis=0))
+        np.testing.assert_allclose(qdd[0], want, rtol=1e-10, atol=1e-9)
+        assert qdd[0].tobytes() == qdd[1].tobytes()
+        qn, qdn = legs.rk4(q, qd, u, 0.002)
+        assert qn[0].tobytes() == qn[1].tobytes() and qdn[0].tobytes() == qdn[1].tobytes()
+    # the mean of the legs' parameters: Phi and friction halfway between them
+    m = mean_params(left, right)
+    assert m.inertial.as_tuple()[0] == pytest.approx(1.1 * left.inertial.as_tuple()[0])
+    assert m.friction.as_tuple()[2] == pytest.approx(0.75 * left.friction.as_tuple()[2])

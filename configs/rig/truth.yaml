@@ -10,6 +10,9 @@ legs:
   # the right leg's Phi_1..Phi_6 and Phi_7..Phi_14 scaled (the IMU is on the left shank)
   right_phi_scale: 1.0
   right_friction_scale: 1.0
+  # rigid: the legs share the pelvis and torso (one pendulum, the legs' mean torque); independent:
+  # two pendulums, the right ankle unobserved by the single IMU
+  coupling: rigid
 
 sensors:
   enabled: true

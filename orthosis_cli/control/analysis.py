@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli.control.controllers import Controller
-from orthosis_cli.control.linearize import linear_plant, nullspace_ratios
+from orthosis_cli.control.linearize import augmented_closed_loop, linear_plant, nullspace_ratios
 from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective
 from orthosis_cli.model import Model
 
@@ -22,13 +22,17 @@ class AnalyzeConfig:
 
     objective: ObjectiveConfig = ObjectiveConfig()
     friction_mode: Literal["viscous", "smoothed", "paper"] = "viscous"
+    #: the linearised plant's foot stiffness; false: the pendulum without the foot spring (Sect. 6)
+    ankle_stiffness: bool = True
 
 
 @dataclass(frozen=True)
 class Analysis:
     """The closed loop linearised about upright (Eq. 20) and its objective terms (Eq. 18-19).
 
-    ``A`` is the 6x6 state matrix, ``P`` and ``D`` the controller's 2x3 Jacobians (Nm/rad, Nm s/rad),
+    ``A`` is the 6x6 state matrix (8x8 with the two integrator states of a law with integral action:
+    :func:`~orthosis_cli.control.linearize.augmented_closed_loop`), ``P`` and ``D`` the controller's 2x3
+    Jacobians (Nm/rad, Nm s/rad),
     ``nullspace_ratios`` the velocity ratios of Appendix 1 and ``friction_mode`` how friction entered ``A``.
     """
 
@@ -73,8 +77,11 @@ def analyze(model: Model, controller: Controller, cfg: AnalyzeConfig = AnalyzeCo
         The objective's weights and limits, and how friction enters the linearisation.
     """
     P, D = controller.jacobians()
-    plant = linear_plant(model, cfg.friction_mode)
-    A = plant.closed_loop(P, D)
+    plant = linear_plant(model, cfg.friction_mode, cfg.ankle_stiffness)
+    if getattr(controller, "n_states", 0):
+        A = augmented_closed_loop(plant, P, D, controller.KI, controller.integrated)  # type: ignore[attr-defined]
+    else:
+        A = plant.closed_loop(P, D)
     eig = np.linalg.eigvals(A)
     terms = objective(A, P, D, cfg.objective)
     return Analysis(A, eig, P, D, terms, nullspace_ratios(model), cfg.friction_mode)

@@ -49,6 +49,10 @@ class MBCGains:
     k_h: float
     k_k: float
 
+    def __post_init__(self) -> None:
+        for name in MBC_GAIN_NAMES:
+            _finite(getattr(self, name), name)
+
     def as_array(self) -> Array:
         """The eight gains as a vector, in the order of :data:`MBC_GAIN_NAMES`."""
         return np.array([getattr(self, n) for n in MBC_GAIN_NAMES])
@@ -69,12 +73,23 @@ class MBCGains:
         return cls(*(float(a) for a in v))
 
 
-def _matrix_2x3(value: list[list[float]], key: str) -> None:
+def _finite(value: float, key: str) -> None:
+    require(math.isfinite(value), key, f"must be a finite number, got {value!r}")
+
+
+def _matrix(value: list[list[float]], key: str, cols: int = 3, what: str = "columns ankle, knee, hip") -> None:
     require(
-        len(value) == 2 and all(len(r) == 3 for r in value),
+        len(value) == 2 and all(len(r) == cols for r in value),
         key,
-        f"expected a 2x3 matrix (rows knee, hip; columns ankle, knee, hip), got {[len(r) for r in value]} rows/cols",
+        f"expected a 2x{cols} matrix (rows knee, hip; {what}), got {[len(r) for r in value]} rows/cols",
     )
+    for i, row in enumerate(value):
+        for j, v in enumerate(row):
+            _finite(v, f"{key}[{i}][{j}]")
+
+
+def _matrix_2x3(value: list[list[float]], key: str) -> None:
+    _matrix(value, key)
 
 
 @dataclass(frozen=True)
@@ -100,12 +115,79 @@ class LinearGains:
 
 
 @dataclass(frozen=True)
+class IntegralAction:
+    r"""Integral action on the law's proportional errors, with clamping anti-windup.
+
+    For type ``mbc`` the integrals are those of its two proportional terms (Eq. 15):
+    :math:`u_2 \mathrel{+}= k_{ih}\int(q_1 - \pi/2)\,dt` and :math:`u_3 \mathrel{+}= k_{ik}\int q_2\,dt`.
+    For type ``linear`` they are those of the actuated joints' errors,
+    :math:`u \mathrel{-}= K_I \int [q_2, q_3]^\top dt` (``KI_nm_per_rad_s``, rows knee and hip), in the
+    sign convention of P and D.  The ankle's error is not integrated there: with two actuators, two
+    integrators are all that can be driven to zero.
+
+    Anti-windup is **clamping** (conditional integration): the integrators hold while either command
+    is at or beyond ``torque_limit_nm``, and each integral is kept within ``state_limit_rad_s``.
+    """
+
+    k_ih: float | None = None
+    k_ik: float | None = None
+    KI_nm_per_rad_s: list[list[float]] | None = None
+    state_limit_rad_s: float = 0.5
+    torque_limit_nm: float = 17.2
+
+    def __post_init__(self) -> None:
+        for name in ("k_ih", "k_ik"):
+            v = getattr(self, name)
+            if v is not None:
+                _finite(v, name)
+        if self.KI_nm_per_rad_s is not None:
+            _matrix(self.KI_nm_per_rad_s, "KI_nm_per_rad_s", 2, "columns the integrals of q_2, q_3")
+        require(
+            math.isfinite(self.state_limit_rad_s) and self.state_limit_rad_s > 0,
+            "state_limit_rad_s",
+            f"must be a positive number (rad s), got {self.state_limit_rad_s!r}",
+        )
+        require(
+            self.torque_limit_nm > 0,
+            "torque_limit_nm",
+            f"must be positive (Nm; .inf for no anti-windup), got {self.torque_limit_nm!r}",
+        )
+
+
+@dataclass(frozen=True)
+class ThirdCondition:
+    r"""The third condition (Sect. 6): a term in the link velocity that L and L'' cannot see.
+
+    :math:`L = r(q)\cdot\omega` and :math:`L'' = s(q)\cdot\omega` (Eq. 13-14) vanish together on the
+    line of link velocities :math:`\omega` along :math:`r \times s`, so the MBC can drive L and L'' to
+    zero while the pendulum still moves.  :math:`\nu = (r\times s)\cdot\omega / (|r|\,|s|)` measures
+    that motion; with :math:`u_2 \mathrel{+}= k_{\nu,knee}\,\nu`, :math:`u_3 \mathrel{+}= k_{\nu,hip}\,\nu`
+    the law acts on it, and :math:`L = L'' = \nu = 0` holds only at rest.  Gains in Nm s/rad.
+    """
+
+    k_nu_knee: float = 0.0
+    k_nu_hip: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite(self.k_nu_knee, "k_nu_knee")
+        _finite(self.k_nu_hip, "k_nu_hip")
+
+
+@dataclass(frozen=True)
 class ControllerSpec:
-    """Body of a controller artefact (YAML or the ``/spec_yaml`` of an HDF5 one)."""
+    """Body of a controller artefact (YAML or the ``/spec_yaml`` of an HDF5 one).
+
+    ``integral`` (types ``mbc`` and ``linear``), ``third_condition`` and ``foot_in_momentum`` (type
+    ``mbc``: the foot's torque in L' and L'', Sect. 6's fifth limitation) are the variants beyond the
+    paper; without them a spec is the paper's law.
+    """
 
     type: Literal["mbc", "linearized-mbc", "linear", "passive"]
     mbc: MBCGains | None = None
     linear: LinearGains | None = None
+    integral: IntegralAction | None = None
+    third_condition: ThirdCondition | None = None
+    foot_in_momentum: bool = False
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -113,20 +195,66 @@ class ControllerSpec:
             raise FieldError("mbc", f"required for type {self.type!r} (gains k_h0 .. k_k)")
         if self.type == "linear" and self.linear is None:
             raise FieldError("linear", "required for type 'linear' (P_nm_per_rad, D_nm_s_per_rad)")
+        i = self.integral
+        if i is not None:
+            if self.type not in ("mbc", "linear"):
+                raise FieldError("integral", f"type {self.type!r} has no proportional term to integrate (mbc, linear)")
+            if self.type == "mbc":
+                if i.KI_nm_per_rad_s is not None:
+                    raise FieldError("integral.KI_nm_per_rad_s", "belongs to type linear; type mbc takes k_ih and k_ik")
+                if i.k_ih is None or i.k_ik is None:
+                    raise FieldError("integral", "type mbc needs k_ih and k_ik (Nm/(rad s))")
+            else:
+                if i.k_ih is not None or i.k_ik is not None:
+                    raise FieldError("integral.k_ih", "belongs to type mbc; type linear takes KI_nm_per_rad_s (2x2)")
+                if i.KI_nm_per_rad_s is None:
+                    raise FieldError("integral", "type linear needs KI_nm_per_rad_s (2x2, Nm/(rad s))")
+        if self.third_condition is not None and self.type != "mbc":
+            raise FieldError("third_condition", f"only type mbc has the third condition, not {self.type!r}")
+        if self.foot_in_momentum and self.type != "mbc":
+            raise FieldError("foot_in_momentum", f"only type mbc has momentum terms, not {self.type!r}")
 
 
 class Controller(Protocol):
     """What simulation, analysis and the rig need of a control law; ``name`` is its type (e.g. ``mbc``)."""
 
     name: str
+    #: integrator states the law carries: 0 (a static law) or 3 (the integrals of q_1 - pi/2, q_2, q_3)
+    n_states: int
 
-    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+    def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None) -> Array:
         """Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
 
         Parameters
         ----------
         q, qd : array_like
             Joint angles (rad) and velocities (rad/s), shape (..., 3); they broadcast together.
+        z : array_like, optional
+            The integrator states (rad s), shape (..., 3); zero when omitted.
+        """
+        ...
+
+    def state_rate(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike, u: ArrayLike) -> Array:
+        """dz/dt of the integrator states (..., 3), held by the anti-windup (zeros for a static law).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s) the law sees, shape (..., 3).
+        z : array_like
+            The integrator states (rad s), shape (..., 3).
+        u : array_like
+            The commands :meth:`torques` gave for them (Nm), shape (..., 2).
+        """
+        ...
+
+    def clamp_states(self, z: ArrayLike) -> Array:
+        """The integrator states within their limit (after each step of an integrator).
+
+        Parameters
+        ----------
+        z : array_like
+            The integrator states (rad s), shape (..., 3).
         """
         ...
 
@@ -148,7 +276,25 @@ class Controller(Protocol):
         ...
 
 
-def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
+def null_space_row(model: Model) -> Array:
+    r""":math:`\partial\nu/\partial\dot q` at upright rest (:class:`ThirdCondition`), shape (3,).
+
+    :math:`\nu` is linear in :math:`\omega = T\dot q`, and vanishes at rest, so only its velocity
+    Jacobian is non-zero: :math:`(r\times s)^\top T/(|r|\,|s|)` with r, s at upright.
+
+    Parameters
+    ----------
+    model : Model
+        The controller's model.
+    """
+    p1, _, p3, _, p5, _ = model.geometry.phi
+    r = link_rows(model.geometry, Q0)
+    sv = model.g * np.array([p1, p3, p5])  # s at upright: every absolute link angle is pi/2
+    n = np.cross(r, sv) / (np.linalg.norm(r) * np.linalg.norm(sv))
+    return np.asarray(np.cumsum(n[::-1])[::-1])  # omega = T qd, so d/dqd_j = sum_{k>=j} n_k
+
+
+def mbc_basis(model: Model, foot_in_momentum: bool = False) -> tuple[Array, Array, Array, Array]:
     r"""Eq. 16 as an affine map of the gains: :math:`P = P_0 + \sum_i k_i P_i`, same for D.
 
     Returns ``(P0, Pk, D0, Dk)`` with ``Pk``, ``Dk`` of shape (8, 2, 3) in the
@@ -160,10 +306,15 @@ def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
     * gravity compensation: :math:`\partial G_2/\partial q = -g[\Phi_3+\Phi_5, \Phi_3+\Phi_5, \Phi_5]`,
       :math:`\partial G_3/\partial q = -g\Phi_5[1, 1, 1]`.
 
+    With ``foot_in_momentum``, L' gains the foot's torque :math:`u_1(q_1)` and L'' its rate
+    :math:`u_1'(q_1)\,\dot q_1`: both add the foot's slope at upright to the ankle column.
+
     Parameters
     ----------
     model : Model
         The identified model: Phi_1..Phi_6 and g.
+    foot_in_momentum : bool
+        Whether the law's momentum terms include the foot's torque.
     """
     p1, _, p3, _, p5, _ = model.geometry.phi
     g = model.g
@@ -171,6 +322,10 @@ def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
     rows = link_rows(model.geometry, Q0)
     dL_dqd = np.cumsum(rows[::-1])[::-1]  # omega = T qd, so dL/dqd_j = sum_{k>=j} r_k
     dLpp_dqd = dLp_dq.copy()
+    if foot_in_momentum:
+        slope = float(model.ankle.torque_slope(Q0[0]))
+        dLp_dq = dLp_dq + np.array([slope, 0.0, 0.0])
+        dLpp_dqd = dLpp_dqd + np.array([slope, 0.0, 0.0])
     P0 = model.gravity_jacobian_upright()[1:, :]  # the controller adds +G_2, +G_3
     D0 = np.zeros((2, 3))
     Pk = np.zeros((8, 2, 3))
@@ -183,19 +338,156 @@ def mbc_basis(model: Model) -> tuple[Array, Array, Array, Array]:
     return P0, Pk, D0, Dk
 
 
-class MomentumController:
-    """Eq. 15: a linear combination of L, L', L'' plus proportional terms and gravity compensation."""
+class StaticLaw:
+    """A law without integrator states: what :class:`Controller` asks of one that has none."""
+
+    n_states = 0
+
+    def state_rate(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike, u: ArrayLike) -> Array:
+        """Zeros: nothing integrates.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles and velocities, shape (..., 3).
+        z : array_like
+            Integrator states, shape (..., 3).
+        u : array_like
+            Commands, shape (..., 2).
+        """
+        shape = np.broadcast_shapes(np.shape(q), np.shape(qd))
+        return np.zeros(shape)
+
+    def clamp_states(self, z: ArrayLike) -> Array:
+        """``z`` unchanged.
+
+        Parameters
+        ----------
+        z : array_like
+            Integrator states, shape (..., 3).
+        """
+        return np.asarray(z, dtype=float)
+
+
+class IntegralLaw(StaticLaw):
+    r"""Integral action :math:`u \mathrel{+}= K_I z` on a law, with clamping anti-windup.
+
+    ``KI`` (2x3, Nm/(rad s)) maps the integrals :math:`z = \int [q_1 - \pi/2, q_2, q_3]\,dt` onto
+    [u_2, u_3]; the integrators hold while either command is at ``torque_limit`` and stay within
+    ``state_limit``.  This is the arithmetic of the compiled engine, which pins to it.
+
+    Parameters
+    ----------
+    KI : array_like
+        Integral gains in the engine's form, 2x3 (rows knee, hip).
+    state_limit : float
+        :math:`|z_j|` at most this, rad s.
+    torque_limit : float
+        The commands' magnitude at which the integrators hold, Nm.
+    """
+
+    #: the joints whose errors the law integrates (the columns of KI it uses), for the linearisation
+    integrated: tuple[int, ...] = (0, 1, 2)
+
+    def __init__(self, KI: ArrayLike, state_limit: float, torque_limit: float) -> None:
+        self.KI = np.asarray(KI, dtype=float).reshape(2, 3)
+        self.state_limit = float(state_limit)
+        self.torque_limit = float(torque_limit)
+        self.n_states = 3
+
+    def integral_torque(self, z: ArrayLike | None) -> Array | float:
+        """:math:`K_I z`, Nm, shape (..., 2) (0 without states).
+
+        Parameters
+        ----------
+        z : array_like, optional
+            The integrator states, shape (..., 3).
+        """
+        if z is None:
+            return 0.0
+        return np.asarray(z, dtype=float) @ self.KI.T
+
+    def state_rate(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike, u: ArrayLike) -> Array:
+        """The errors being integrated; zero while a command is at the torque limit, or outwards at the state limit.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles and velocities the law sees, shape (..., 3).
+        z : array_like
+            Integrator states, shape (..., 3).
+        u : array_like
+            The commands for them, shape (..., 2).
+        """
+        e = as_array(q) - Q0
+        za = np.asarray(z, dtype=float)
+        hold = np.any(np.abs(np.asarray(u, dtype=float)) >= self.torque_limit, axis=-1)
+        rate = np.where(hold[..., None], 0.0, e)
+        # an integral at its limit does not grow outwards
+        return np.where((np.abs(za) >= self.state_limit) & (rate * za > 0.0), 0.0, rate)
+
+    def clamp_states(self, z: ArrayLike) -> Array:
+        r"""Each integral within :math:`\pm` ``state_limit``.
+
+        Parameters
+        ----------
+        z : array_like
+            Integrator states, shape (..., 3).
+        """
+        return np.clip(np.asarray(z, dtype=float), -self.state_limit, self.state_limit)
+
+
+class MomentumController(IntegralLaw):
+    r"""Eq. 15: a linear combination of L, L', L'' plus proportional terms and gravity compensation.
+
+    With ``integral`` it integrates its proportional errors; with ``k_nu`` it adds the third condition
+    (:class:`ThirdCondition`); with ``foot_in_momentum`` its L' and L'' include the foot's torque
+    :math:`u_1(q_1)` and its rate :math:`u_1'(q_1)\,\dot q_1`.
+
+    Parameters
+    ----------
+    model : Model
+        The controller's model (its momentum terms, gravity compensation and foot).
+    gains : MBCGains
+        The eight gains of Eq. 15.
+    integral : IntegralAction, optional
+        Integral gains k_ih, k_ik and the anti-windup limits.
+    third_condition : ThirdCondition, optional
+        The gains on the null-space velocity nu.
+    foot_in_momentum : bool
+        Include the foot's torque in L' and L''.
+    """
 
     name = "mbc"
+    integrated = (0, 1)
 
-    def __init__(self, model: Model, gains: MBCGains) -> None:
+    def __init__(
+        self,
+        model: Model,
+        gains: MBCGains,
+        integral: IntegralAction | None = None,
+        third_condition: ThirdCondition | None = None,
+        foot_in_momentum: bool = False,
+    ) -> None:
+        KI = np.zeros((2, 3))
+        if integral is not None:
+            KI[0, 0] = float(integral.k_ih or 0.0)
+            KI[1, 1] = float(integral.k_ik or 0.0)
+            super().__init__(KI, integral.state_limit_rad_s, integral.torque_limit_nm)
+        else:
+            super().__init__(KI, math.inf, math.inf)
+            self.n_states = 0
         self.model = model
         self.gains = gains
+        self.integral = integral
+        self.third_condition = third_condition
+        self.k_nu = np.array([third_condition.k_nu_knee, third_condition.k_nu_hip]) if third_condition else np.zeros(2)
+        self.foot_in_momentum = foot_in_momentum
         k = gains.as_array()
         self._K = np.array([[k[0], k[1], k[2]], [k[3], k[4], k[5]]])
 
-    def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
-        """L, L' and L'' (Eq. 13-14) as ``L``, ``L_prime``, ``L_double_prime``; kg m^2/s, Nm, Nm/s.
+    def momentum_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array, Array]:
+        """L, L', L'' as the law sees them (with the foot's torque when ``foot_in_momentum``).
 
         Parameters
         ----------
@@ -203,14 +495,14 @@ class MomentumController:
             Joint angles (rad) and velocities (rad/s), shape (..., 3).
         """
         L, Lp, Lpp = self.model.momentum(q, qd)
-        return {"L": L, "L_prime": Lp, "L_double_prime": Lpp}
+        if self.foot_in_momentum:
+            q1 = as_array(q)[..., 0]
+            Lp = Lp + self.model.ankle.torque(q1)
+            Lpp = Lpp + self.model.ankle.torque_slope(q1) * as_array(qd)[..., 0]
+        return L, Lp, Lpp
 
-    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
-        r"""Eq. 15, [u_2, u_3] in Nm, shape (..., 2).
-
-        Each row is its momentum gains times :math:`[L, L', L'']`, a proportional term
-        (:math:`k_h(q_1 - \pi/2)` on the knee, :math:`k_k q_2` on the hip) and the exact gravity
-        compensation :math:`G_2` or :math:`G_3`.
+    def null_space_velocity(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        r""":math:`\nu = (r\times s)\cdot\omega/(|r|\,|s|)`, rad/s (:class:`ThirdCondition`).
 
         Parameters
         ----------
@@ -218,56 +510,131 @@ class MomentumController:
             Joint angles (rad) and velocities (rad/s), shape (..., 3).
         """
         qa = as_array(q)
-        L, Lp, Lpp = self.model.momentum(qa, qd)
-        lv = np.stack([L, Lp, Lpp], axis=-1)
-        u = lv @ self._K.T
-        G = self.model.gravity(qa)
-        u2 = u[..., 0] + self.gains.k_h * (qa[..., 0] - math.pi / 2) + G[..., 1]
-        u3 = u[..., 1] + self.gains.k_k * qa[..., 1] + G[..., 2]
-        return np.stack([u2, u3], axis=-1)
-
-    def jacobians(self) -> tuple[Array, Array]:
-        """Eq. 16: P (Nm/rad) and D (Nm s/rad), 2x3 each, from :func:`mbc_basis` and these gains."""
-        P0, Pk, D0, Dk = mbc_basis(self.model)
-        k = self.gains.as_array()
-        return P0 + np.tensordot(k, Pk, 1), D0 + np.tensordot(k, Dk, 1)
-
-
-class LinearController:
-    """u = -P (q - q0) - D qdot."""
-
-    def __init__(self, P: ArrayLike, D: ArrayLike, name: str = "linear") -> None:
-        self.P = np.asarray(P, dtype=float).reshape(2, 3)
-        self.D = np.asarray(D, dtype=float).reshape(2, 3)
-        self.name = name
+        p1, _, p3, _, p5, _ = self.model.geometry.phi
+        g = self.model.g
+        r = link_rows(self.model.geometry, qa)
+        s1 = np.sin(qa[..., 0])
+        s12 = np.sin(qa[..., 0] + qa[..., 1])
+        s123 = np.sin(qa[..., 0] + qa[..., 1] + qa[..., 2])
+        sv = np.stack([g * p1 * s1, g * p3 * s12, g * p5 * s123], axis=-1)
+        w = np.cumsum(as_array(qd), axis=-1)
+        n = np.cross(r, sv)
+        rn = np.sqrt(np.sum(r * r, axis=-1))
+        sn = np.sqrt(np.sum(sv * sv, axis=-1))
+        num = np.sum(n * w, axis=-1)
+        return np.asarray(np.where(sn > 0.0, num / (rn * np.where(sn > 0.0, sn, 1.0)), 0.0))
 
     def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
-        """No internal quantities: an empty mapping.
-
-        Parameters
-        ----------
-        q, qd : array_like
-            Joint angles (rad) and velocities (rad/s); not used.
-        """
-        return {}
-
-    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
-        r"""Eq. 25, :math:`u = -P(q - q_0) - D\dot q`: [u_2, u_3] in Nm, shape (..., 2).
+        """L, L' and L'' (Eq. 13-14) along the trajectory, and nu with the third condition.
 
         Parameters
         ----------
         q, qd : array_like
             Joint angles (rad) and velocities (rad/s), shape (..., 3).
         """
-        dq = as_array(q) - Q0
-        return -(dq @ self.P.T) - as_array(qd) @ self.D.T
+        L, Lp, Lpp = self.momentum_terms(q, qd)
+        out = {"L": L, "L_prime": Lp, "L_double_prime": Lpp}
+        if self.third_condition is not None:
+            out["nu"] = self.null_space_velocity(q, qd)
+        return out
+
+    def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None) -> Array:
+        """Eq. 15 with exact gravity compensation, plus the variants' terms; Nm, shape (..., 2).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        z : array_like, optional
+            The integrator states (rad s), shape (..., 3).
+        """
+        qa = as_array(q)
+        L, Lp, Lpp = self.momentum_terms(qa, qd)
+        lv = np.stack([L, Lp, Lpp], axis=-1)
+        u = lv @ self._K.T
+        G = self.model.gravity(qa)
+        u2 = u[..., 0] + self.gains.k_h * (qa[..., 0] - math.pi / 2) + G[..., 1]
+        u3 = u[..., 1] + self.gains.k_k * qa[..., 1] + G[..., 2]
+        if self.third_condition is not None:
+            nu = self.null_space_velocity(qa, qd)
+            u2 = u2 + self.k_nu[0] * nu
+            u3 = u3 + self.k_nu[1] * nu
+        return np.stack([u2, u3], axis=-1) + self.integral_torque(z)
 
     def jacobians(self) -> tuple[Array, Array]:
-        """Eq. 20's Jacobians ``(-P, -D)``: the law's gains with the sign of the feedback."""
+        """Eq. 16 (with the variants' terms): P and D at upright rest, 2x3 each."""
+        P0, Pk, D0, Dk = mbc_basis(self.model, self.foot_in_momentum)
+        k = self.gains.as_array()
+        P = P0 + np.tensordot(k, Pk, 1)
+        D = D0 + np.tensordot(k, Dk, 1) + np.outer(self.k_nu, null_space_row(self.model))
+        return P, D
+
+
+class LinearController(IntegralLaw):
+    """u = -P (q - q0) - D qdot (- K_I times the integrals of q_2, q_3 with integral action).
+
+    Parameters
+    ----------
+    P, D : array_like
+        Stiffness (Nm/rad) and damping (Nm s/rad) gains, 2x3 each.
+    name : str
+        The law's name in trajectories.
+    KI : array_like, optional
+        Integral gains on [int q_2, int q_3], 2x2, Nm/(rad s), in the sign convention of P.
+    state_limit, torque_limit : float
+        The anti-windup limits (rad s, Nm).
+    """
+
+    integrated = (1, 2)
+
+    def __init__(
+        self,
+        P: ArrayLike,
+        D: ArrayLike,
+        name: str = "linear",
+        KI: ArrayLike | None = None,
+        state_limit: float = math.inf,
+        torque_limit: float = math.inf,
+    ) -> None:
+        K = np.zeros((2, 3))
+        if KI is not None:
+            K[:, 1:] = -np.asarray(KI, dtype=float).reshape(2, 2)
+        super().__init__(K, state_limit, torque_limit)
+        if KI is None:
+            self.n_states = 0
+        self.P = np.asarray(P, dtype=float).reshape(2, 3)
+        self.D = np.asarray(D, dtype=float).reshape(2, 3)
+        self.name = name
+
+    def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """None: a linear law has no internal quantities worth recording.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3); unused.
+        """
+        return {}
+
+    def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None) -> Array:
+        r""":math:`u = -P(q - q_0) - D\dot q` (:math:`- K_I z` with integral action), Nm, shape (..., 2).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3).
+        z : array_like, optional
+            The integrator states (rad s), shape (..., 3).
+        """
+        dq = as_array(q) - Q0
+        return -(dq @ self.P.T) - as_array(qd) @ self.D.T + self.integral_torque(z)
+
+    def jacobians(self) -> tuple[Array, Array]:
+        """The law's own gains: -P and -D (the Jacobians of u at upright rest)."""
         return -self.P, -self.D
 
 
-class PassiveController:
+class PassiveController(StaticLaw):
     """No actuator torque: the orthosis as a passive frame."""
 
     name = "passive"
@@ -282,13 +649,15 @@ class PassiveController:
         """
         return {}
 
-    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+    def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None) -> Array:
         """Zero knee and hip torques, shape (..., 2) for the broadcast batch shape of q and qd.
 
         Parameters
         ----------
         q, qd : array_like
             Joint angles (rad) and velocities (rad/s), shape (..., 3); only their shapes are used.
+        z : array_like, optional
+            Integrator states; not used.
         """
         shape = np.broadcast_shapes(np.shape(q), np.shape(qd))[:-1]
         return np.zeros((*shape, 2))
@@ -296,6 +665,50 @@ class PassiveController:
     def jacobians(self) -> tuple[Array, Array]:
         """Zero P and D (2x3 each): the passive frame feeds nothing back."""
         return np.zeros((2, 3)), np.zeros((2, 3))
+
+
+class SampledLaw:
+    """A law run at a host's rate: its integrator states advanced by forward Euler between periods.
+
+    This is how a rig host runs a law with integral action; a static law passes through unchanged.
+
+    Parameters
+    ----------
+    controller : Controller
+        The law.
+    shape : tuple of int
+        The batch of legs it runs on (the rig: (2,)).
+    """
+
+    def __init__(self, controller: Controller, shape: tuple[int, ...]) -> None:
+        self.controller = controller
+        self.z = np.zeros((*shape, 3)) if controller.n_states else None
+
+    def torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """The commands for this period's estimates, from the integrators' current states.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (*shape, 3).
+        """
+        return self.controller.torques(q, qd, self.z)
+
+    def advance(self, q: ArrayLike, qd: ArrayLike, u: ArrayLike, dt: float) -> None:
+        """Integrate over the ``dt`` until the next period (the anti-windup sees the commands ``u``).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            This period's estimates, shape (*shape, 3).
+        u : array_like
+            The commands :meth:`torques` gave, shape (*shape, 2).
+        dt : float
+            Time to the next period, s.
+        """
+        if self.z is not None:
+            rate = self.controller.state_rate(q, qd, self.z, u)
+            self.z = self.controller.clamp_states(self.z + dt * rate)
 
 
 def make_controller(spec: ControllerSpec, model: Model) -> Controller:
@@ -313,14 +726,20 @@ def make_controller(spec: ControllerSpec, model: Model) -> Controller:
     """
     if spec.type == "mbc":
         assert spec.mbc is not None
-        return MomentumController(model, spec.mbc)
+        return MomentumController(model, spec.mbc, spec.integral, spec.third_condition, spec.foot_in_momentum)
     if spec.type == "linearized-mbc":
         assert spec.mbc is not None
         P, D = MomentumController(model, spec.mbc).jacobians()
         return LinearController(-P, -D, name="linearized-mbc")
     if spec.type == "linear":
         assert spec.linear is not None
-        return LinearController(spec.linear.P, spec.linear.D)
+        i = spec.integral
+        if i is None:
+            return LinearController(spec.linear.P, spec.linear.D)
+        return LinearController(
+            spec.linear.P, spec.linear.D, KI=i.KI_nm_per_rad_s, state_limit=i.state_limit_rad_s,
+            torque_limit=i.torque_limit_nm,
+        )  # fmt: skip
     return PassiveController()
 
 
@@ -344,7 +763,7 @@ def read_spec(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> 
 
 
 def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
-    """The spec as a plain mapping for a YAML body: ``type`` plus those of ``mbc``, ``linear``, ``description`` set.
+    """The spec as a plain mapping for a YAML body: ``type`` plus the sections that are set.
 
     Parameters
     ----------
@@ -356,6 +775,12 @@ def spec_to_mapping(spec: ControllerSpec) -> dict[str, Any]:
         out["mbc"] = to_mapping(spec.mbc)
     if spec.linear is not None:
         out["linear"] = to_mapping(spec.linear)
+    if spec.integral is not None:
+        out["integral"] = {k: v for k, v in to_mapping(spec.integral).items() if v is not None}
+    if spec.third_condition is not None:
+        out["third_condition"] = to_mapping(spec.third_condition)
+    if spec.foot_in_momentum:
+        out["foot_in_momentum"] = True
     if spec.description:
         out["description"] = spec.description
     return out

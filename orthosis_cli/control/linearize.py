@@ -30,6 +30,7 @@ How friction enters :math:`F` is a named choice (:data:`FRICTION_MODES`):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -105,7 +106,41 @@ class LinearPlant:
         return A
 
 
-def linear_plant(model: Model, friction_mode: str = "viscous") -> LinearPlant:
+def augmented_closed_loop(plant: LinearPlant, P: ArrayLike, D: ArrayLike, KI: ArrayLike, cols: Sequence[int]) -> Array:
+    r"""The closed loop with integrator states: :math:`(6 + n) \times (6 + n)` for n integrated errors.
+
+    With :math:`u = P\,\delta q + D\,\dot q + K_I z` and :math:`\dot z_j = \delta q_{c_j}` for the
+    integrated joints :math:`c_j` (``cols``), the state :math:`[\delta q, \dot q, z]` has
+
+    .. math::
+
+        A = \begin{bmatrix} 0 & I & 0 \\ K_q + B P & K_d + B D & B K_I^{(c)} \\ S & 0 & 0 \end{bmatrix}
+
+    with :math:`S` the rows of the identity picked by ``cols``.  Stability and J (Eq. 18) of a law with
+    integral action are those of this matrix: its integrators must settle too.
+
+    Parameters
+    ----------
+    plant : LinearPlant
+        The open-loop pieces.
+    P, D : array_like
+        The law's Jacobians (Eq. 20), 2x3 each.
+    KI : array_like
+        The integral gains in the engine's form, 2x3 (:math:`u \mathrel{+}= K_I z`).
+    cols : sequence of int
+        The joints whose errors are integrated (MBC: ankle and knee, 0 and 1; linear law: 1 and 2).
+    """
+    n = len(cols)
+    A = np.zeros((6 + n, 6 + n))
+    A[:6, :6] = plant.closed_loop(P, D)
+    Ki = np.asarray(KI, dtype=float).reshape(2, 3)[:, list(cols)]
+    A[3:6, 6:] = plant.B @ Ki
+    for j, c in enumerate(cols):
+        A[6 + j, c] = 1.0
+    return A
+
+
+def linear_plant(model: Model, friction_mode: str = "viscous", foot: bool = True) -> LinearPlant:
     """The open-loop pieces of A about upright at rest: pendulum, foot stiffness and linearised friction.
 
     Parameters
@@ -114,11 +149,15 @@ def linear_plant(model: Model, friction_mode: str = "viscous") -> LinearPlant:
         The identified model.
     friction_mode : str
         How friction enters, one of :data:`FRICTION_MODES` (see :func:`linear_friction`).
+    foot : bool
+        Whether the foot's stiffness acts (``plant.ankle_stiffness``); without it, the pendulum of
+        Sect. 6's fifth limitation, balanced by the actuators alone.
     """
     M = model.mass_matrix(Q0)
     Minv = np.linalg.inv(M)
     stiff = np.zeros((3, 3))
-    stiff[0, 0] = float(model.ankle.torque_slope(Q0[0]))  # du1/dq1 = -k_a
+    if foot:
+        stiff[0, 0] = float(model.ankle.torque_slope(Q0[0]))  # du1/dq1 = -k_a
     Kq = Minv @ (-model.gravity_jacobian_upright() + stiff)
     Kd = -Minv @ linear_friction(model, friction_mode)
     return LinearPlant(Minv=Minv, Kq=Kq, Kd=Kd, B=Minv[:, 1:], friction_mode=friction_mode)
@@ -156,7 +195,7 @@ class AffineClosedLoop:
         return A, P, D
 
 
-def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop:
+def mbc_affine(model: Model, friction_mode: str = "viscous", foot: bool = True) -> AffineClosedLoop:
     """The MBC's closed loop as an affine map of its eight gains (Appendix 2), built once per model.
 
     Parameters
@@ -165,8 +204,10 @@ def mbc_affine(model: Model, friction_mode: str = "viscous") -> AffineClosedLoop
         The identified model.
     friction_mode : str
         How friction enters, one of :data:`FRICTION_MODES` (see :func:`linear_friction`).
+    foot : bool
+        Whether the foot's stiffness acts on the plant.
     """
-    plant = linear_plant(model, friction_mode)
+    plant = linear_plant(model, friction_mode, foot)
     P0, Pk, D0, Dk = mbc_basis(model)
     A0 = plant.closed_loop(P0, D0)
     # A is affine in (P, D), so each gain's matrix is the response to its basis minus A0's P/D part

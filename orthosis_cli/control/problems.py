@@ -80,7 +80,7 @@ class MBCProblem:
     n_variables = 8
 
     @classmethod
-    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> MBCProblem:
+    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig, foot: bool = True) -> MBCProblem:
         """The problem for one model: :func:`mbc_affine` flattened into ``c`` and ``W``.
 
         Parameters
@@ -91,8 +91,10 @@ class MBCProblem:
             How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
         objective : ObjectiveConfig
             The weights and limits of Eq. 18-19.
+        foot : bool
+            Whether the foot's stiffness acts on the linearised plant.
         """
-        aff = mbc_affine(model, friction_mode)
+        aff = mbc_affine(model, friction_mode, foot)
         c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
         W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
         return cls(c=c, W=W, objective=objective)
@@ -164,7 +166,7 @@ class LQRProblem:
     n_variables = N_WEIGHT_VARIABLES
 
     @classmethod
-    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig) -> LQRProblem:
+    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig, foot: bool = True) -> LQRProblem:
         """The problem for one model: the open loop (A, B) about upright.
 
         Parameters
@@ -175,8 +177,10 @@ class LQRProblem:
             How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
         objective : ObjectiveConfig
             The weights and limits of Eq. 18-19.
+        foot : bool
+            Whether the foot's stiffness acts on the linearised plant.
         """
-        A, B = open_loop(linear_plant(model, friction_mode))
+        A, B = open_loop(linear_plant(model, friction_mode, foot))
         return cls(A=A, B=B, objective=objective)
 
     def gain(self, x: ArrayLike) -> Array:
@@ -245,7 +249,9 @@ class LQRProblem:
 Problem = MBCProblem | LQRProblem
 
 
-def build_problem(model: Model, kind: str, friction_mode: str, objective: ObjectiveConfig) -> Problem:
+def build_problem(
+    model: Model, kind: str, friction_mode: str, objective: ObjectiveConfig, foot: bool = True
+) -> Problem:
     """The problem of one synthesis type, linearised in ``friction_mode``.
 
     Parameters
@@ -258,11 +264,13 @@ def build_problem(model: Model, kind: str, friction_mode: str, objective: Object
         How friction enters the linearisation (``viscous``, ``smoothed`` or ``paper``).
     objective : ObjectiveConfig
         The weights and limits of Eq. 18-19.
+    foot : bool
+        Whether the foot's stiffness acts on the linearised plant.
     """
     if kind == "mbc":
-        return MBCProblem.build(model, friction_mode, objective)
+        return MBCProblem.build(model, friction_mode, objective, foot)
     if kind == "lqr":
-        return LQRProblem.build(model, friction_mode, objective)
+        return LQRProblem.build(model, friction_mode, objective, foot)
     raise SynthesisError(f"--type: expected one of {', '.join(SYNTHESIS_TYPES)}, got {kind!r}")
 
 

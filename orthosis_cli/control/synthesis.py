@@ -67,6 +67,8 @@ class PolePlacementConfig:
 
     objective: ObjectiveConfig = ObjectiveConfig()
     friction_mode: Literal["viscous", "smoothed", "paper"] = "viscous"
+    #: the linearised plant's foot stiffness; false: the pendulum without the foot spring (Sect. 6)
+    ankle_stiffness: bool = True
     starts: int = 100
     #: lower and upper bound of every MBC gain (the annealing box; paper: -100, 100)
     bounds: tuple[float, float] = (-100.0, 100.0)
@@ -201,7 +203,7 @@ def synthesize(
     if cfg.selection == "lowest-J-screened" and screen is None:
         raise SynthesisError("selection lowest-J-screened: the screen did not run (screen.enabled: false)")
     t0 = time.perf_counter()
-    problem = build_problem(model, kind, cfg.friction_mode, cfg.objective)
+    problem = build_problem(model, kind, cfg.friction_mode, cfg.objective, cfg.ankle_stiffness)
     sampler_seq, starts_seq = np.random.SeedSequence(seed).spawn(2)
     x0s, drawn = sample_starts(
         problem,

@@ -296,6 +296,8 @@ class ViabilityObjective:
         The linearisation's friction mode, for the stability check.
     executor : Executor, optional
         Where the cells run.
+    foot : bool
+        Whether the linearised plant has the foot's stiffness (the design plant's ``ankle_stiffness``).
     """
 
     def __init__(
@@ -312,6 +314,7 @@ class ViabilityObjective:
         linear_stability: bool = False,
         friction_mode: str = "viscous",
         executor: Any = None,
+        foot: bool = True,
     ) -> None:
         if X0.shape[0] == 0:
             raise SynthesisError("design: the design set has no cell with a balanced initial condition")
@@ -326,13 +329,27 @@ class ViabilityObjective:
         self.linear_stability = linear_stability
         self.executor = executor
         self._stability = stability
+        self._friction_mode = friction_mode
+        self._foot = foot
         self._affine: Any = None
         self._lin: Any = None
         if stability is not None:
             from orthosis_cli.control.linearize import linear_plant, mbc_affine
 
-            self._affine = mbc_affine(model, friction_mode) if param.kind == "mbc" else None
-            self._lin = linear_plant(model, friction_mode) if param.kind != "mbc" else None
+            self._affine = mbc_affine(model, friction_mode, foot) if param.kind == "mbc" else None
+            self._lin = linear_plant(model, friction_mode, foot) if param.kind != "mbc" else None
+
+    def _analysis(self, x: Array) -> Any:
+        """``analyze`` of a variant's candidate: its loop with the integrator states (8x8) and its terms."""
+        from orthosis_cli.control.analysis import AnalyzeConfig, analyze
+
+        assert self._stability is not None
+        cfg = AnalyzeConfig(
+            objective=self._stability,
+            friction_mode=self._friction_mode,  # type: ignore[arg-type]
+            ankle_stiffness=self._foot,
+        )
+        return analyze(self.model, self.param.controller(self.model, x), cfg)
 
     def stable(self, x: Array) -> bool:
         """Whether the linearised closed loop of a candidate is stable (True when not checked).
@@ -344,6 +361,8 @@ class ViabilityObjective:
         """
         if self._stability is None:
             return True
+        if not self.param.variant.plain:
+            return self._analysis(x).stable
         if self._affine is not None:
             A = self._affine.matrices(x)[0]
         else:
@@ -361,6 +380,8 @@ class ViabilityObjective:
         """
         if self._stability is None:
             return math.nan
+        if not self.param.variant.plain:
+            return float(self._analysis(x).terms.J)
         if self._affine is not None:
             A, P, D = self._affine.matrices(x)
         else:

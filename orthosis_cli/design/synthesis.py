@@ -30,6 +30,12 @@ class SynthesisConfig(PolePlacementConfig):
         super().__post_init__()
         if self.selection == "lowest-J-screened" and not self.screen.enabled:
             raise FieldError("selection", "lowest-J-screened needs screen.enabled: true")
+        if self.screen.enabled and self.screen.plant.ankle_stiffness != self.ankle_stiffness:
+            raise FieldError(
+                "screen.plant.ankle_stiffness",
+                f"must equal ankle_stiffness ({str(self.ankle_stiffness).lower()}): the screen checks the plant "
+                "the gains were placed on",
+            )
 
 
 def synthesize(

@@ -41,7 +41,7 @@ from orthosis_cli.design.objective import (
     judge_cells,
     run_candidates,
 )
-from orthosis_cli.design.parametrisation import Parametrisation, make_parametrisation
+from orthosis_cli.design.parametrisation import Parametrisation, VariantConfig, make_parametrisation
 from orthosis_cli.errors import ConfigError, InterruptedRunError, SynthesisError
 from orthosis_cli.interrupts import deferred_interrupts
 from orthosis_cli.model import Model
@@ -156,6 +156,8 @@ class DesignConfig:
     held_out: HeldOutConfig = field(default_factory=HeldOutConfig)
     pareto: ParetoConfig = field(default_factory=ParetoConfig)
     robust: RobustDesignConfig = field(default_factory=RobustDesignConfig)
+    #: the law's variants (integral action, the third condition, the foot in the momentum terms)
+    variant: VariantConfig = field(default_factory=VariantConfig)
 
     def __post_init__(self) -> None:
         positive(self.torque_limit_nm, "torque_limit_nm")
@@ -246,6 +248,7 @@ def design_objective(
         linear_stability=cfg.linear_stability,
         friction_mode=cfg.friction_mode,
         executor=executor,
+        foot=cfg.plant.ankle_stiffness,
     )
 
 
@@ -515,6 +518,8 @@ def design(
         d_limit=cfg.linear_d_limit_nm_s_per_rad,
         lqr_range=cfg.lqr_range,
         friction_mode=cfg.friction_mode,
+        variant=cfg.variant,
+        foot=cfg.plant.ankle_stiffness,
     )
     rng = np.random.default_rng(seed)
     if cfg.start.kind == "controller":

@@ -446,6 +446,102 @@ def section_robustness(out: Path) -> list[str]:
     return lines
 
 
+VARIANTS = (
+    ("paper_mbc", "MBC, paper's gains (Eq. 22)"),
+    ("paper_lqr", "LQR, paper's gains (Eq. 25)"),
+    ("mbc_integral", "MBC + integral action"),
+    ("lqr_integral", "LQR + integral action"),
+    ("mbc_third", "MBC + third condition"),
+)
+
+
+def _variant_rows(out: Path, plant: str) -> list[str]:
+    rows = []
+    for name, label in VARIANTS:
+        sim = _json(out, f"var_{plant}_{name}_sim")
+        if sim is None:
+            continue
+        fr = _map_fractions(out / f"var_{plant}_{name}_grid.h5")
+        rob = _json(out, f"var_{plant}_{name}_rob")
+        viable = "-" if fr is None else f"{100 * fr['viable']:.1f}% ({100 * fr['within']:.1f}%)"
+        overall = "-" if rob is None else f"{100 * rob['overall_score']:.0f}%"
+        an = _json(out, f"var_{plant}_{name}_analyze")
+        lin = "-" if an is None else ("stable" if an["stable"] else f"unstable ({an['eigenvalues'][-1][0]:+.2f}/s)")
+        rows.append(
+            f"| {label} | {_ms(sim['settling_time_s'])} | {sim['final_error_deg']:.2f} deg | "
+            f"{sim['peak_torque_nm']:.2f} Nm | {'yes' if sim['hyperextended'] else 'no'} | {viable} | {overall} | "
+            f"{lin} |"
+        )
+    return rows
+
+
+def section_variants(out: Path) -> list[str]:
+    """The future-work controllers of Sect. 6 with and without the foot spring (``var_*``, ``nofoot_synth_*``).
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
+    foot = _variant_rows(out, "foot")
+    if not foot:
+        return []
+    head = [
+        "| controller | settling (2 deg) | error at 5 s | peak torque | knee hyperextended | viable, default grid "
+        "(within 17.2 Nm) | robustness overall | linearised loop |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    lines = [
+        "",
+        "## Beyond the paper: the controllers of its future work (Sect. 6)",
+        "",
+        "Integral action on the law's proportional errors (clamping anti-windup at 17.2 Nm and a state limit), and "
+        "the third condition (a term in the link velocity that L and L'' cannot see), on `configs/paper/model.yaml` "
+        "from the crouch of Sect. 4.1 with full friction and bias (5 s), the default viability grid and the default "
+        "robustness criteria. Gains: `configs/paper/mbc_integral.yaml`, `lqr_integral.yaml`, `mbc_third.yaml`.",
+        "",
+        *head,
+        *foot,
+    ]
+    nofoot = _variant_rows(out, "nofoot")
+    if nofoot:
+        lines += [
+            "",
+            "The same controllers on the plant without the foot spring (`plant.ankle_stiffness: false`, the nominal "
+            "pendulum of Sect. 6's fifth limitation):",
+            "",
+            *head,
+            *nofoot,
+        ]
+    cells = []
+    for t in ("mbc", "lqr"):
+        rc_f = out / f"nofoot_synth_{t}.rc"
+        if not rc_f.exists():
+            continue
+        rc = int(rc_f.read_text().strip() or "0")
+        d = _json(out, f"nofoot_synth_{t}") if rc == 0 else None
+        if d is not None:
+            sc = d.get("screen") or {}
+            cells.append(
+                f"{t.upper()}: {d['n_feasible']} of {d['n_starts']} starts feasible and stable, "
+                f"{sc.get('passed', 0)} pass the nonlinear screen from the crouch"
+            )
+        else:
+            err = (out / f"nofoot_synth_{t}.err").read_text().strip().splitlines()
+            cells.append(f"{t.upper()}: exit {rc}, `{err[-1] if err else ''}`")
+    if cells:
+        lines += [
+            "",
+            "Pole placement on the pendulum without the foot spring (seed 0, Eq. 19's gain limits): "
+            + "; ".join(cells)
+            + ". Without the foot both paper controllers' linearised loops are unstable (table above): the foot's "
+            "stiffness does the balancing at upright. The paper's remark that the MBC was easier to synthesise "
+            "than the LQR without ankle stiffness cannot be tested within its own gain limits when neither "
+            "structure has a stable start there (docs/controllers.md gives the gains a stable loop needs).",
+        ]
+    return lines
+
+
 def robustness_figures(out: Path) -> None:
     """The bar chart of every robustness artefact in ``out`` and each one's robust map.
 
@@ -487,6 +583,7 @@ def markdown(results: Path) -> str:
     lines += section_rig(results)
     lines += section_design(results)
     lines += section_robustness(results)
+    lines += section_variants(results)
     return "\n".join(lines) + "\n"
 
 

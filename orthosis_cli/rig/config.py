@@ -133,14 +133,28 @@ class MotorTruth:
 
 @dataclass(frozen=True)
 class LegsTruth:
-    """Two legs as two pendulums; the right one may differ (the IMU sits on the left shank)."""
+    """The two legs; the right one may differ (the IMU sits on the left shank).
+
+    ``coupling: rigid`` (the default): the legs share the pelvis and the torso, as on the dummy, so
+    they move as one triple pendulum with the two legs' parameters and torques averaged (two
+    full-size pendulums glued together: M, G and friction are linear in the parameters).  Every
+    sensor then reads the shared joints, and the single IMU of Sect. 5 observes both ankles.
+    ``independent``: two pendulums, each on its own ankle; the right ankle is then unobserved, and a
+    long run drifts by construction.
+    """
 
     right_phi_scale: float = 1.0
     right_friction_scale: float = 1.0
+    coupling: str = "rigid"
 
     def __post_init__(self) -> None:
         positive(self.right_phi_scale, "right_phi_scale")
         non_negative(self.right_friction_scale, "right_friction_scale")
+        require(
+            self.coupling in ("rigid", "independent"),
+            "coupling",
+            f"expected rigid or independent, got {self.coupling!r}",
+        )
 
 
 @dataclass(frozen=True)

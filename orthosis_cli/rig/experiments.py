@@ -32,7 +32,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.control.controllers import Controller
+from orthosis_cli.control.controllers import Controller, SampledLaw
 from orthosis_cli.errors import RigError
 from orthosis_cli.model import Model
 from orthosis_cli.rig.fixtures import FixtureName
@@ -118,6 +118,9 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
     tail = 0
     first = True
     seen_enabled = False
+    law = SampledLaw(controller, (2,))
+    prev: tuple[Array, Array, Array] | None = None
+    t_prev = 0.0
     while True:
         t = host.t - t0
         est = host.estimate(obs, est)
@@ -129,7 +132,13 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
         if not first and not seen_enabled and t > ENABLE_TIMEOUT_S:
             raise RigError(f"device did not enable within {ENABLE_TIMEOUT_S:g} s (state {obs.state.name.lower()})")
         if enabled:
-            u, guard = host.chatter_guard(np.asarray(controller.torques(est.q, est.qd), dtype=float), est)
+            # forward Euler at the host's rate from the last period's estimate and command, over the time
+            # actually elapsed (a real-time host may skip periods)
+            if prev is not None:
+                law.advance(*prev, t - t_prev)
+            u_cmd = np.asarray(law.torques(est.q, est.qd), dtype=float)
+            prev, t_prev = (est.q.copy(), est.qd.copy(), u_cmd), t
+            u, guard = host.chatter_guard(u_cmd, est)
             if fi.estop_at_s is not None and t >= fi.estop_at_s and not estopped:
                 host.send_control(Command.ESTOP)
                 estopped = True

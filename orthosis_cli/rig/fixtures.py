@@ -6,7 +6,9 @@ matrix of the same :class:`Model`), so there is one dynamics code path with
 :math:`M\ddot q = u - F - h - G` with the held joints at rest
 (:func:`constrained_accel`):
 
-* ``standing`` — both legs, every joint free (Sect. 5); the feet on the ground.
+* ``standing`` — both legs, every joint free (Sect. 5); the feet on the ground.  By default the legs
+  are rigidly coupled through the pelvis and torso (``legs.coupling``), one pendulum driven by the
+  legs' mean torque.
 * ``foot-shank`` — the tabletop fixture of Sect. 2.3-2.4: the shank alone on
   the prosthetic foot (Eq. 9).  The model's links 2-3 are given zero mass moment
   and a vanishing inertia (1e-12 kg m²), and Table 4's shank parameters replace
@@ -74,6 +76,19 @@ def leg_params(truth: Truth, base: ModelParams) -> tuple[ModelParams, ModelParam
     return left, right
 
 
+def mean_params(a: ModelParams, b: ModelParams) -> ModelParams:
+    """The parameters of two rigidly coupled legs, as one pendulum: the mean of each inertial and friction term.
+
+    Parameters
+    ----------
+    a, b : ModelParams
+        The two legs' parameters (the same links, foot and assumptions).
+    """
+    inertial = Inertial(*((x + y) / 2 for x, y in zip(a.inertial.as_tuple(), b.inertial.as_tuple(), strict=True)))
+    fr = type(a.friction)(*((x + y) / 2 for x, y in zip(a.friction.as_tuple(), b.friction.as_tuple(), strict=True)))
+    return replace(a, inertial=inertial, friction=fr)
+
+
 def shank_only(params: ModelParams, truth: Truth) -> ModelParams:
     """The foot-shank fixture's parameters: Table 4's shank, links 2-3 absent.
 
@@ -136,6 +151,10 @@ class Legs:
         if fixture == "foot-shank":
             left, right = shank_only(left, truth), shank_only(right, truth)
         opts = PlantOptions()
+        # rigidly coupled legs (standing): one pendulum with the legs' mean parameters and mean torques
+        self.coupled = fixture == "standing" and truth.legs.coupling == "rigid"
+        if self.coupled and left is not right:
+            left = right = mean_params(left, right)
         self.models = [Model(left)] if left is right else [Model(left), Model(right)]
         self.plants = [Plant(m, opts) for m in self.models]
         self.held_angle = math.radians(truth.fixture.upside_down_shank_angle_deg)
@@ -145,6 +164,12 @@ class Legs:
         self._packed: Array | None = None
         if fixture == "standing" and compiled:
             self._packed = np.stack([pack_plant(self.plants[min(i, len(self.plants) - 1)]) for i in range(2)])
+
+    @staticmethod
+    def _shared(q: Array, qd: Array, u: Array) -> tuple[Array, Array, Array]:
+        """Coupled legs: the left leg's state (both rows are the same) and the legs' mean torques."""
+        um = np.asarray(u, dtype=float).mean(axis=0)
+        return np.stack([q[0], q[0]]), np.stack([qd[0], qd[0]]), np.stack([um, um])
 
     def model(self, leg: int) -> Model:
         """The :class:`Model` of one leg (the same for both when the legs are symmetric).
@@ -168,6 +193,8 @@ class Legs:
         external : array (2, 3), optional
             Joint torques added to each leg's right-hand side (the foot-shank bench load), Nm.
         """
+        if self.coupled:
+            q, qd, u = self._shared(q, qd, u)
         if self._packed is not None and external is None:
             return eval_held(np.concatenate([q, qd], axis=1), self._packed, u)[:, :3]
         if len(self.plants) == 1:
@@ -192,6 +219,8 @@ class Legs:
         external : array (2, 3), optional
             Joint torques added to each leg's right-hand side (the foot-shank bench load), Nm.
         """
+        if self.coupled:
+            q, qd, u = self._shared(q, qd, u)
         if self._packed is not None and external is None:
             xn = step_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float), h)
             return xn[:, :3], xn[:, 3:]
@@ -217,6 +246,8 @@ class Legs:
         u : array (2, 2)
             Each leg's actuator torques [knee, hip], Nm.
         """
+        if self.coupled:
+            q, qd, u = self._shared(q, qd, u)
         if self._packed is not None:
             o = eval_held(np.concatenate([q, qd], axis=1), self._packed, np.asarray(u, dtype=float))
             return o[:, :3], o[:, 6].copy()

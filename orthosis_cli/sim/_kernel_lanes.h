@@ -333,6 +333,10 @@ static inline FN(Accel)
         kz[0] = FN(sel)(sat, FN(bc)(0.0), xm[0] - HALF_PI);
         kz[1] = FN(sel)(sat, FN(bc)(0.0), xm[1]);
         kz[2] = FN(sel)(sat, FN(bc)(0.0), xm[2]);
+        /* an integral at its limit does not grow outwards (the step's clamp then only trims overshoot) */
+        VD zl = L->c[C_ILIM];
+        for (int j = 0; j < 3; j++)
+            kz[j] = FN(sel)((FN(vabs)(z[j]) >= zl) & (kz[j] * z[j] > 0.0), FN(bc)(0.0), kz[j]);
     } else {
         kz[0] = kz[1] = kz[2] = FN(bc)(0.0);
     }

@@ -10,7 +10,8 @@ Two routes, one set of equations:
   loop for the viability engine and the rig's standing legs; it is
   pinned to this path by ``tests/test_integrate.py``.
 
-The state is ``x = [q1, q2, q3, qd1, qd2, qd3]`` (rad, rad/s).
+The state is ``x = [q1, q2, q3, qd1, qd2, qd3]`` (rad, rad/s), followed by the integrator states
+``z`` (rad s) for a law with integral action.
 """
 
 from __future__ import annotations
@@ -28,11 +29,28 @@ Array = NDArray[Any]
 
 
 class ClosedLoop:
-    """The closed loop ``xdot = [qd, Plant.accel(q, qd, controller.torques(q, qd))]``, vectorised."""
+    """The closed loop ``xdot = [qd, Plant.accel(q, qd, u), dz/dt]`` with ``u = controller.torques(q, qd, z)``.
+
+    The state is ``[q, qd]`` (..., 6) for a static law and ``[q, qd, z]`` (..., 9) for one with
+    integrator states z (``controller.n_states``).  Vectorised over any batch.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    controller : Controller
+        The law.
+    """
 
     def __init__(self, plant: Plant, controller: Controller) -> None:
         self.plant = plant
         self.controller = controller
+        self.n_states = 6 + int(getattr(controller, "n_states", 0))
+
+    def _split(self, x: ArrayLike) -> tuple[Array, Array, Array | None]:
+        xa = np.asarray(x, dtype=float)
+        z = xa[..., 6:9] if self.n_states > 6 else None
+        return xa[..., :3], xa[..., 3:6], z
 
     def torques(self, x: ArrayLike) -> Array:
         """Actuator torques [u2, u3] before saturation, (..., 2).
@@ -40,50 +58,63 @@ class ClosedLoop:
         Parameters
         ----------
         x : array_like
-            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+            States, shape (..., n_states).
         """
-        xa = np.asarray(x, dtype=float)
-        return self.controller.torques(xa[..., :3], xa[..., 3:])
+        q, qd, z = self._split(x)
+        return self.controller.torques(q, qd, z)
 
     def accel(self, x: ArrayLike) -> Array:
-        """Joint accelerations qdd (rad/s^2, shape (..., 3)) under the controller's torques, saturated by the plant.
+        """Joint accelerations qdd (..., 3) under the law's torques.
 
         Parameters
         ----------
         x : array_like
-            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+            States, shape (..., n_states).
         """
-        xa = np.asarray(x, dtype=float)
-        q, qd = xa[..., :3], xa[..., 3:]
-        return self.plant.accel(q, qd, self.controller.torques(q, qd))
+        q, qd, z = self._split(x)
+        return self.plant.accel(q, qd, self.controller.torques(q, qd, z))
 
     def rhs(self, t: float, x: ArrayLike) -> Array:
-        """``f(t, x)`` for any batch shape (..., 6); also accepts scipy's flat (6,) state.
+        """``f(t, x)`` for any batch shape (..., n_states); also accepts scipy's flat state.
 
         Parameters
         ----------
         t : float
-            Time, s; not used (the closed loop is autonomous), there for the integrators' signature.
+            Time, s (the loop is autonomous).
         x : array_like
-            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+            States, shape (..., n_states).
         """
-        xa = np.asarray(x, dtype=float)
-        return np.concatenate([xa[..., 3:], self.accel(xa)], axis=-1)
+        q, qd, z = self._split(x)
+        u = self.controller.torques(q, qd, z)
+        parts = [qd, self.plant.accel(q, qd, u)]
+        if z is not None:
+            parts.append(self.controller.state_rate(q, qd, z, u))
+        return np.concatenate(parts, axis=-1)
+
+    def project(self, x: Array) -> Array:
+        """The state with its integrators clamped to their limit (after each step of a fixed-step method).
+
+        Parameters
+        ----------
+        x : ndarray
+            States, shape (..., n_states).
+        """
+        if self.n_states == 6:
+            return x
+        out = np.array(x, dtype=float)
+        out[..., 6:9] = self.controller.clamp_states(out[..., 6:9])
+        return out
 
     def outputs(self, x: ArrayLike) -> dict[str, Array]:
-        """qdd, applied torques [u1, u2, u3], ZMP and momentum L at states (..., 6).
-
-        Keys ``qdd`` (rad/s^2), ``u`` (Nm, the foot torque and the saturated actuator torques),
-        ``zmp`` (m from the ankle, anterior-positive) and ``L`` (kg m^2/s, about the ankle).
+        """qdd, applied torques [u1, u2, u3], ZMP and momentum L at states (..., n_states).
 
         Parameters
         ----------
         x : array_like
-            States [q1, q2, q3, qd1, qd2, qd3] (rad, rad/s), shape (..., 6).
+            States, shape (..., n_states).
         """
-        xa = np.asarray(x, dtype=float)
-        q, qd = xa[..., :3], xa[..., 3:]
-        u_act = self.controller.torques(q, qd)
+        q, qd, z = self._split(x)
+        u_act = self.controller.torques(q, qd, z)
         qdd = self.plant.accel(q, qd, u_act)
         model = self.plant.model
         L, _, _ = model.momentum(q, qd)
@@ -95,10 +126,18 @@ class ClosedLoop:
         }
 
 
-def rk4(f: Callable[[float, Array], Array], x0: ArrayLike, dt: float, n_steps: int, every: int = 1) -> Array:
+def rk4(
+    f: Callable[[float, Array], Array],
+    x0: ArrayLike,
+    dt: float,
+    n_steps: int,
+    every: int = 1,
+    project: Callable[[Array], Array] | None = None,
+) -> Array:
     """Classical fixed-step RK4 of ``f`` from ``x0`` (any batch shape); returns every ``every``-th state.
 
-    The output has shape ``(n_steps // every + 1, *x0.shape)`` and starts with ``x0``.
+    The output has shape ``(n_steps // every + 1, *x0.shape)`` and starts with ``x0``.  ``project``
+    (e.g. :meth:`ClosedLoop.project`) is applied after each step.
 
     Parameters
     ----------
@@ -112,6 +151,8 @@ def rk4(f: Callable[[float, Array], Array], x0: ArrayLike, dt: float, n_steps: i
         Number of steps; the last state is at ``n_steps * dt``.
     every : int
         Keep every ``every``-th state (the output's sample interval in steps).
+    project : callable, optional
+        Applied to the state after each step (the integrators' clamp).
     """
     x = np.array(x0, dtype=float)
     out = np.empty((n_steps // every + 1, *x.shape))
@@ -124,6 +165,8 @@ def rk4(f: Callable[[float, Array], Array], x0: ArrayLike, dt: float, n_steps: i
         k3 = f(t + h2, x + h2 * k2)
         k4 = f(t + dt, x + dt * k3)
         x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if project is not None:
+            x = project(x)
         t = k * dt
         if k % every == 0:
             out[k // every] = x

@@ -36,7 +36,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.control.controllers import Controller, LinearController, MomentumController, PassiveController
+from orthosis_cli.control.controllers import (
+    Controller,
+    IntegralLaw,
+    LinearController,
+    MomentumController,
+    PassiveController,
+)
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model.model import Model
 from orthosis_cli.model.plant import Plant
@@ -170,6 +176,8 @@ def pack_controller(controller: Controller) -> Array:
         c[L["C_CODE"]] = CTRL_MBC
         c[g0 : g0 + 8] = controller.gains.as_array()
         _pack_controller_model(c, controller.model)
+        c[L["C_KNU"] : L["C_KNU"] + 2] = controller.k_nu
+        c[L["C_FOOT_IN_MOMENTUM"]] = float(controller.foot_in_momentum)
     elif isinstance(controller, LinearController):
         c[L["C_CODE"]] = CTRL_LINEAR
         c[g0 : g0 + 6] = controller.P.ravel()
@@ -178,6 +186,10 @@ def pack_controller(controller: Controller) -> Array:
         c[L["C_CODE"]] = CTRL_PASSIVE
     else:
         raise ConfigError(f"controller {getattr(controller, 'name', controller)!r}: not supported by the batch engine")
+    if isinstance(controller, IntegralLaw) and controller.n_states:
+        c[L["C_KI"] : L["C_KI"] + 6] = controller.KI.ravel()
+        c[L["C_ILIM"]] = controller.state_limit
+        c[L["C_ULIM"]] = controller.torque_limit
     return c
 
 

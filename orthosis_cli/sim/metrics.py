@@ -53,6 +53,8 @@ class Metrics:
     hyperextended: bool
     zmp_exit: bool
     destabilised: bool
+    #: the largest joint's distance from upright at the last sample (the steady-state error), deg
+    final_error_deg: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """The metrics by name, NaN (never settled) as None so that the result is valid JSON."""
@@ -154,6 +156,7 @@ def compute(
         "hyperextended": hyper >= thresholds.hyperextension_deg,
         "zmp_exit": ~inside.all(axis=-1),
         "destabilised": dev > thresholds.destabilised_deg,
+        "final_error_deg": np.degrees(np.abs(qa[..., -1, :] - Q0)).max(axis=-1),
     }
 
 

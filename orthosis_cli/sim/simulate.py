@@ -150,7 +150,7 @@ def sample_times(cfg: SimulateConfig) -> Array:
 
 
 def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
-    """States at :func:`sample_times`, shape (T, 6).
+    """States at :func:`sample_times`, shape (T, 6), or (T, 9) with the integrator states of a law that has them.
 
     ``rk4`` steps the compiled copy of the closed loop (:func:`orthosis_cli.sim.kernel.run_trajectory`,
     the same steps as :func:`~orthosis_cli.sim.integrate.rk4` on ``loop`` and pinned to it by the
@@ -167,14 +167,17 @@ def integrate_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> Array:
     """
     s = cfg.integrator
     t = sample_times(cfg)
+    n = loop.n_states
     if s.method == "rk4":
         every = round(1.0 / (s.sample_rate_hz * s.dt_s))
         n_steps = (len(t) - 1) * every
         p, c = kernel.pack(loop.plant, loop.controller)
-        return kernel.run_trajectory(np.asarray(x0, dtype=float), p, c, s.dt_s, n_steps, every)[:, :6]
+        return kernel.run_trajectory(np.asarray(x0, dtype=float)[:6], p, c, s.dt_s, n_steps, every)[:, :n]
     from scipy.integrate import solve_ivp
 
-    sol = solve_ivp(loop.rhs, (0.0, float(t[-1])), x0, method=s.method, t_eval=t, rtol=s.rtol, atol=s.atol)
+    # the integrators start at zero; their limit acts through the rate (no step to clamp after)
+    xa = np.concatenate([np.asarray(x0, dtype=float)[:6], np.zeros(n - 6)])
+    sol = solve_ivp(loop.rhs, (0.0, float(t[-1])), xa, method=s.method, t_eval=t, rtol=s.rtol, atol=s.atol)
     if not sol.success:
         raise ConfigError(f"integrator.method {s.method}: integration failed ({sol.message})")
     return np.asarray(sol.y.T)
@@ -197,11 +200,14 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
     t = sample_times(cfg)
     X = integrate_states(loop, x0, cfg)
     out = loop.outputs(X)
-    q, qd = X[:, :3], X[:, 3:]
+    q, qd = X[:, :3], X[:, 3:6]
     a = model.params.assumptions
     support = (a.support_heel_m, a.support_toe_m)
     metrics = trajectory_metrics(t, q, out["u"][:, 1:], out["zmp"], support, cfg.thresholds)
     signals = {k: np.asarray(v) for k, v in controller.signals(q, qd).items()}
+    if X.shape[1] > 6:
+        for j, name in enumerate(("integral_ankle", "integral_knee", "integral_hip")):
+            signals[name] = X[:, 6 + j]
     return Trajectory(
         t=t,
         q=q,

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from orthosis_cli.config import FieldError, positive, require
 from orthosis_cli.control.controllers import Controller
+from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.sim import integrate, kernel
@@ -301,8 +302,11 @@ def reference_cells(
         return np.asarray(kernel.rhs_single(x, p, c))
 
     f: Callable[[float, Array], Array] = compiled if compiled_rhs else loop.rhs
+    if compiled_rhs and loop.n_states > 6:
+        raise ConfigError("compiled_rhs: the compiled right-hand side has no integrator states")
     for x0 in X0[~np.isnan(X0[:, 0])]:
-        sol = solve_ivp(f, (0.0, float(t[-1])), x0, method=method, t_eval=t, rtol=rtol, atol=atol)
+        xa = np.concatenate([x0, np.zeros(loop.n_states - 6)])  # the integrators start at zero
+        sol = solve_ivp(f, (0.0, float(t[-1])), xa, method=method, t_eval=t, rtol=rtol, atol=atol)
         X = sol.y.T
         out = loop.outputs(X)
         m = compute(t, X[:, :3], out["u"][:, 1:], out["zmp"], (a.support_heel_m, a.support_toe_m), cfg.thresholds)
