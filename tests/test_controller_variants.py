@@ -45,7 +45,7 @@ def _variants(paper_dir: Path) -> dict[str, ControllerSpec]:
     return {
         "mbc_integral": replace(mbc, integral=ki),
         "mbc_third": replace(mbc, third_condition=ThirdCondition(k_nu_knee=2.0, k_nu_hip=-1.0)),
-        # with the foot in L'', k_h2 and k_k2 multiply the foot's stiffness (about 110 Nm/rad): small ones
+        # with the foot in L'', k_h2 and k_k2 multiply the foot's stiffness (138 Nm/rad at upright): small ones
         "mbc_all": replace(
             mbc,
             mbc=replace(mbc.mbc, k_h2=0.05, k_k2=0.03),  # type: ignore[type-var]
@@ -254,3 +254,14 @@ def test_bad_variant_input_is_one_line_naming_the_key(paper_dir: Path, tmp_path:
 def test_linear_gains_accept_only_finite_numbers() -> None:
     with pytest.raises(ValueError, match="finite"):
         LinearGains(P_nm_per_rad=[[1, 0, 0], [0, math.inf, 0]], D_nm_s_per_rad=[[0, 0, 0], [0, 0, 0]])
+
+
+def test_the_third_condition_stops_the_frictionless_mbc_hyperextending_the_knee(model: Model, paper_dir: Path) -> None:
+    cfg = SimulateConfig(initial=InitialCondition(), duration_s=5.0, plant=PlantOptions.frictionless())
+    plain = simulate(model, make_controller(read_spec(paper_dir / "mbc.yaml"), model), cfg)
+    third = simulate(model, make_controller(read_spec(paper_dir / "mbc_third.yaml"), model), cfg)
+    # without friction the paper's MBC comes to rest through a 12 deg knee hyperextension
+    assert plain.metrics.hyperextended and plain.metrics.peak_knee_hyperextension_deg > 10.0
+    assert not third.metrics.hyperextended and third.metrics.peak_knee_hyperextension_deg < 0.5
+    assert third.metrics.settling_time_s < 2.7 and third.metrics.final_error_deg < 0.1
+    assert analyze(model, make_controller(read_spec(paper_dir / "mbc_third.yaml"), model)).stable

@@ -467,10 +467,13 @@ def _variant_rows(out: Path, plant: str) -> list[str]:
         overall = "-" if rob is None else f"{100 * rob['overall_score']:.0f}%"
         an = _json(out, f"var_{plant}_{name}_analyze")
         lin = "-" if an is None else ("stable" if an["stable"] else f"unstable ({an['eigenvalues'][-1][0]:+.2f}/s)")
+        def num(v: float | None, unit: str) -> str:
+            return "diverged" if v is None else f"{v:.2f} {unit}"
+
+        fell = "fell" if sim["destabilised"] else ("yes" if sim["hyperextended"] else "no")
         rows.append(
-            f"| {label} | {_ms(sim['settling_time_s'])} | {sim['final_error_deg']:.2f} deg | "
-            f"{sim['peak_torque_nm']:.2f} Nm | {'yes' if sim['hyperextended'] else 'no'} | {viable} | {overall} | "
-            f"{lin} |"
+            f"| {label} | {_ms(sim['settling_time_s'])} | {num(sim['final_error_deg'], 'deg')} | "
+            f"{num(sim['peak_torque_nm'], 'Nm')} | {fell} | {viable} | {overall} | {lin} |"
         )
     return rows
 
@@ -487,8 +490,8 @@ def section_variants(out: Path) -> list[str]:
     if not foot:
         return []
     head = [
-        "| controller | settling (2 deg) | error at 5 s | peak torque | knee hyperextended | viable, default grid "
-        "(within 17.2 Nm) | robustness overall | linearised loop |",
+        "| controller | settling (2 deg) | error at 5 s | peak torque | knee hyperextended (fell) | "
+        "viable, default grid (within 17.2 Nm) | robustness overall | linearised loop |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines = [
@@ -498,7 +501,9 @@ def section_variants(out: Path) -> list[str]:
         "Integral action on the law's proportional errors (clamping anti-windup at 17.2 Nm and a state limit), and "
         "the third condition (a term in the link velocity that L and L'' cannot see), on `configs/paper/model.yaml` "
         "from the crouch of Sect. 4.1 with full friction and bias (5 s), the default viability grid and the default "
-        "robustness criteria. Gains: `configs/paper/mbc_integral.yaml`, `lqr_integral.yaml`, `mbc_third.yaml`.",
+        "robustness criteria. Gains: `configs/paper/mbc_integral.yaml`, `lqr_integral.yaml`, `mbc_third.yaml`. "
+        "A robustness run succeeds only when the ZMP stays inside the feet: with the pendulum's 10.47 kg every "
+        "one of these crouches leaves them (as the paper's own gains do), so their overall scores are near 0.",
         "",
         *head,
         *foot,
@@ -537,7 +542,7 @@ def section_variants(out: Path) -> list[str]:
             + ". Without the foot both paper controllers' linearised loops are unstable (table above): the foot's "
             "stiffness does the balancing at upright. The paper's remark that the MBC was easier to synthesise "
             "than the LQR without ankle stiffness cannot be tested within its own gain limits when neither "
-            "structure has a stable start there (docs/controllers.md gives the gains a stable loop needs).",
+            "structure has a stable start there.",
         ]
     return lines
 

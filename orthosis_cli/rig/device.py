@@ -375,33 +375,23 @@ class Device:
             )
         gyro, fx, fy = self.sensors.imu(self.q[0, 0], self.qd[0, 0], self.qdd[0, 0])
         send(self.proto.encode("Imu", {"GyroZ": gyro, "AccX": fx, "AccY": fy}))
-        send(
-            self.proto.encode(
-                "DeviceStatus",
-                {
-                    "State": int(self.state),
-                    "Fault": self.first_fault,
-                    "FaultFlags": self.faults,
-                    "Tick": self.tick_count & 0xFFFF,
-                    "MissedCommands": self.stats.missed_command_periods & 0xFF,
-                },
-            )
+        send(self._status_frame())
+
+    def _status_frame(self) -> Any:
+        return self.proto.encode(
+            "DeviceStatus",
+            {
+                "State": int(self.state),
+                "Fault": self.first_fault,
+                "FaultFlags": self.faults,
+                "Tick": self.tick_count & 0xFFFF,
+                "MissedCommands": self.stats.missed_command_periods & 0xFF,
+            },
         )
 
     def publish_status(self) -> None:
         """A status frame outside the period (for a host that connects to a stopped device)."""
-        self.bus.send(
-            self.proto.encode(
-                "DeviceStatus",
-                {
-                    "State": int(self.state),
-                    "Fault": self.first_fault,
-                    "FaultFlags": self.faults,
-                    "Tick": self.tick_count & 0xFFFF,
-                    "MissedCommands": self.stats.missed_command_periods & 0xFF,
-                },
-            )
-        )
+        self.bus.send(self._status_frame())
 
     # -- running ----------------------------------------------------------------------
     def service(self) -> None:

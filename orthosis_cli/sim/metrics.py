@@ -144,8 +144,11 @@ def compute(
     peak_h = ua[..., 1].max(axis=-1)
     hyper = np.maximum(np.degrees(qa[..., 1].max(axis=-1)), 0.0)
     dev = np.degrees(np.abs(qa - Q0)).max(axis=(-1, -2))
+    # a run whose state overflowed has fallen, whatever the comparisons with NaN say
+    diverged = ~np.isfinite(qa).all(axis=(-1, -2))
+    settle = np.where(diverged, np.nan, settling_time(t, qa, thresholds.settle_band_deg))
     return {
-        "settling_time_s": settling_time(t, qa, thresholds.settle_band_deg),
+        "settling_time_s": settle,
         "peak_torque_knee_nm": peak_k,
         "peak_torque_hip_nm": peak_h,
         "peak_torque_nm": np.maximum(peak_k, peak_h),
@@ -155,7 +158,7 @@ def compute(
         "peak_knee_hyperextension_deg": hyper,
         "hyperextended": hyper >= thresholds.hyperextension_deg,
         "zmp_exit": ~inside.all(axis=-1),
-        "destabilised": dev > thresholds.destabilised_deg,
+        "destabilised": (dev > thresholds.destabilised_deg) | diverged,
         "final_error_deg": np.degrees(np.abs(qa[..., -1, :] - Q0)).max(axis=-1),
     }
 
