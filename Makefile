@@ -130,8 +130,9 @@ reproduce: $(STAMP)
 	      --out $(OUT)/var_$${p}_$${c}_sim.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_sim.json && \
 	    $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml $$s \
 	      --out $(OUT)/var_$${p}_$${c}_grid.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_grid.json && \
-	    $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml $$s \
-	      --out $(OUT)/var_$${p}_$${c}_rob.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_rob.json && \
+	    if [ $$p = foot ]; then \
+	      $(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/robustness.yaml \
+	        --out $(OUT)/var_$${p}_$${c}_rob.h5 --overwrite --json > $(OUT)/var_$${p}_$${c}_rob.json; fi && \
 	    $(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml \
 	      $$(if [ $$p = nofoot ]; then echo --set ankle_stiffness=false; fi) --json > $(OUT)/var_$${p}_$${c}_analyze.json || exit 1; \
 	  done; \

@@ -472,7 +472,8 @@ def _variant_rows(out: Path, plant: str) -> list[str]:
 
         fell = "fell" if sim["destabilised"] else ("yes" if sim["hyperextended"] else "no")
         rows.append(
-            f"| {label} | {_ms(sim['settling_time_s'])} | {num(sim['final_error_deg'], 'deg')} | "
+            f"| {label} | {_ms(sim['settling_time_s'])} | "
+            f"{'-' if sim['destabilised'] else num(sim['final_error_deg'], 'deg')} | "
             f"{num(sim['peak_torque_nm'], 'Nm')} | {fell} | {viable} | {overall} | {lin} |"
         )
     return rows
