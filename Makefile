@@ -137,6 +137,11 @@ reproduce: $(STAMP)
 	      $$(if [ $$p = nofoot ]; then echo --set ankle_stiffness=false; fi) --json > $(OUT)/var_$${p}_$${c}_analyze.json || exit 1; \
 	  done; \
 	done
+	# the integral MBC on the virtual rig, 5 s (Sect. 5 saw the paper's MBC 5.8 deg off at the hip at rest)
+	for c in paper_mbc mbc_integral; do \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller $(OUT)/$$c.yaml -e crouch-to-stand --truth configs/rig/truth.yaml \
+	    --set experiments.crouch_to_stand.duration_s=5 --out $(OUT)/var_rig_$$c.h5 --overwrite --json > $(OUT)/var_rig_$$c.json || exit 1; \
+	done
 	# pole placement without the foot spring: a start must be stable within Eq. 19's gain limits; the
 	# synthesis exits 6 when no sample is (its message and exit code are kept for the report)
 	for t in mbc lqr; do \

@@ -509,6 +509,15 @@ def section_variants(out: Path) -> list[str]:
         *head,
         *foot,
     ]
+    rig = {c: _json(out, f"var_rig_{c}") for c in ("paper_mbc", "mbc_integral")}
+    if all(r is not None for r in rig.values()):
+        errs = {c: r["metrics"]["truth_left"]["final_error_deg"] for c, r in rig.items() if r is not None}
+        lines += [
+            "",
+            "On the virtual rig (`run-rig`, 5 s crouch-to-stand, the default non-idealities of "
+            f"`configs/rig/truth.yaml`, legs coupled through the pelvis): the largest joint error at the end is {errs['paper_mbc']:.2f} deg "
+            f"with the paper's MBC and {errs['mbc_integral']:.2f} deg with integral action.",
+        ]
     nofoot = _variant_rows(out, "nofoot")
     if nofoot:
         lines += [
