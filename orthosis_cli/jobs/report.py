@@ -516,7 +516,8 @@ def section_variants(out: Path) -> list[str]:
             "",
             "On the virtual rig (`run-rig`, 5 s crouch-to-stand, the default non-idealities of "
             f"`configs/rig/truth.yaml`, legs coupled through the pelvis): the largest joint error at the end is "
-            f"{errs['paper_mbc']:.2f} deg with the paper's MBC and {errs['mbc_integral']:.2f} deg with integral action.",
+            f"{errs['paper_mbc']:.2f} deg with the paper's MBC and {errs['mbc_integral']:.2f} deg with integral "
+            "action.",
         ]
     nofoot = _variant_rows(out, "nofoot")
     if nofoot:
