@@ -467,6 +467,7 @@ def _variant_rows(out: Path, plant: str) -> list[str]:
         overall = "-" if rob is None else f"{100 * rob['overall_score']:.0f}%"
         an = _json(out, f"var_{plant}_{name}_analyze")
         lin = "-" if an is None else ("stable" if an["stable"] else f"unstable ({an['eigenvalues'][-1][0]:+.2f}/s)")
+
         def num(v: float | None, unit: str) -> str:
             return "diverged" if v is None else f"{v:.2f} {unit}"
 
