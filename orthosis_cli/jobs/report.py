@@ -429,6 +429,19 @@ def section_robustness(out: Path) -> list[str]:
         lines.append(
             f"| {name} | {cells} | {100 * d['overall_score']:.0f}% | {'-' if mp is None else f'{100 * mp:.0f}%'} |"
         )
+    nominal_fails = []
+    for name in found:
+        sim = _json(out, f"cmp_{name}_sim")
+        if sim is None:
+            continue
+        checks = (
+            ("the ZMP leaves the feet", sim["zmp_exit"]),
+            ("the knee hyperextends", sim["hyperextended"]),
+            ("it does not settle within 2 deg", sim["settling_time_s"] is None),
+        )
+        why = [w for w, bad in checks if bad]
+        if why:
+            nominal_fails.append(f"{name} ({', '.join(why)})")
     best = max(found, key=lambda n: found[n]["overall_score"])
     diffs = {
         c: max(found[n]["criteria"][c]["score"] for n in found) - min(found[n]["criteria"][c]["score"] for n in found)
@@ -443,6 +456,13 @@ def section_robustness(out: Path) -> list[str]:
         + ", ".join(f"[{n}](robust_map_{n}.png)" for n in found)
         + ".",
     ]
+    if nominal_fails:
+        lines += [
+            "",
+            "The unperturbed crouch already fails for " + "; ".join(nominal_fails) + ": every criterion of these "
+            "controllers starts from a failing run, so their scores are near 0 and say little about their "
+            "sensitivity. The designs were required to stand up from this crouch.",
+        ]
     return lines
 
 
