@@ -16,6 +16,7 @@ from typing import Any
 from orthosis_cli import artefacts
 from orthosis_cli.errors import ArtefactError
 from orthosis_cli.model.io import PHI_NAMES, load_model, read_model_params, save_model
+from orthosis_cli.resources import resolve
 
 __all__ = ["KINDS", "PHI_NAMES", "Kind", "load", "load_model", "read_model_params", "save_model"]
 
@@ -96,9 +97,10 @@ def load(path: str | Path) -> Any:
     Parameters
     ----------
     path : str or Path
-        An artefact written by this tool, or a hand-written YAML with a ``kind``.
+        An artefact written by this tool, or a hand-written YAML with a ``kind``; or a shipped name
+        such as ``paper:model`` (:mod:`orthosis_cli.resources`).
     """
-    p = Path(path)
+    p = resolve(path)
     kind = artefacts.artefact_kind(p)
     if kind is None:
         raise ArtefactError(f"{p}: has no 'kind'; load it with a specific loader (e.g. load_model)")

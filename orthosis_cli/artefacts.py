@@ -32,6 +32,7 @@ import yaml
 from orthosis_cli._version import __version__
 from orthosis_cli.config import read_yaml
 from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
+from orthosis_cli.resources import resolve
 
 SCHEMA_VERSION = 1
 
@@ -344,7 +345,7 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
     """
     import h5py
 
-    p = Path(path)
+    p = resolve(path)
     if not p.exists():
         raise InputNotFoundError(f"{p}: file not found")
     try:
@@ -397,7 +398,7 @@ def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> 
     dataset : str
         The HDF5 text dataset holding the YAML body (e.g. ``model_yaml``).
     """
-    p = Path(path)
+    p = resolve(path)
     if not is_hdf5(p):
         return read_yaml_artefact(p, expected)
     with open_h5(p, expected) as fh:
@@ -418,7 +419,7 @@ def artefact_kind(path: str | Path) -> str | None:
     path : str or Path
         The artefact.
     """
-    p = Path(path)
+    p = resolve(path)
     if is_hdf5(p):
         with open_h5(p) as fh:
             return str(fh.attrs["kind"])

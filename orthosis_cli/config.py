@@ -23,6 +23,7 @@ from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
 import yaml
 
 from orthosis_cli.errors import ConfigError, InputNotFoundError
+from orthosis_cli.resources import resolve
 
 T = TypeVar("T")
 
@@ -115,9 +116,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     Parameters
     ----------
     path : str or Path
-        The YAML file.
+        The YAML file, or a shipped name such as ``paper:mbc`` (:mod:`orthosis_cli.resources`).
     """
-    p = Path(path)
+    p = resolve(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -10,6 +10,7 @@ from orthosis_cli import __version__
 from orthosis_cli.cli import (
     analyze,
     assemble,
+    examples,
     identify_ankle,
     identify_shank,
     identify_thigh_torso,
@@ -66,6 +67,7 @@ app.command("synthesize")(synthesize.main)
 app.command("robustness")(robustness.main)
 app.command("report")(report.main)
 app.command("noise-sweep")(noise_sweep.main)
+app.command("examples")(examples.main)
 
 
 def main() -> None:

@@ -17,16 +17,26 @@ from orthosis_cli.cli.options import (
     cli_errors,
     finish,
     overrides,
+    shipped,
 )
 
 
 def main(
-    shank: Annotated[Path, typer.Option("--shank", help="Shank parameters (identify-shank output or Table 4 YAML).")],
+    shank: Annotated[
+        Path,
+        typer.Option("--shank", callback=shipped, help="Shank parameters (identify-shank output or Table 4 YAML)."),
+    ],
     thigh_torso: Annotated[
         Path,
-        typer.Option("--thigh-torso", help="Thigh-torso parameters (identify-thigh-torso output or Table 5 YAML)."),
+        typer.Option(
+            "--thigh-torso",
+            callback=shipped,
+            help="Thigh-torso parameters (identify-thigh-torso output or Table 5 YAML).",
+        ),
     ],
-    ankle: Annotated[Path, typer.Option("--ankle", help="Ankle stiffness (identify-ankle output or Table 3 YAML).")],
+    ankle: Annotated[
+        Path, typer.Option("--ankle", callback=shipped, help="Ankle stiffness (identify-ankle output or Table 3 YAML).")
+    ],
     out: OutOpt,
     config: ConfigOpt = None,
     set_: SetOpt = None,

@@ -19,9 +19,12 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
 )
 
-DataOpt = Annotated[Path, typer.Option("--data", "-d", help="ankle-load dataset (HDF5) or CSV moment_nm,angle_rad.")]
+DataOpt = Annotated[
+    Path, typer.Option("--data", "-d", callback=shipped, help="ankle-load dataset (HDF5) or CSV moment_nm,angle_rad.")
+]
 
 
 def main(

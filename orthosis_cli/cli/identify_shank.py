@@ -19,13 +19,23 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
 )
 
 DataOpt = Annotated[
-    Path, typer.Option("--data", "-d", help="shank-release dataset (HDF5) or CSV trial,t_s,angle_rad[,release_time_s].")
+    Path,
+    typer.Option(
+        "--data",
+        "-d",
+        callback=shipped,
+        help="shank-release dataset (HDF5) or CSV trial,t_s,angle_rad[,release_time_s].",
+    ),
 ]
 AnkleOpt = Annotated[
-    Path, typer.Option("--ankle", help="Ankle stiffness (identify-ankle output or Table 3 YAML): the input of Eq. 9.")
+    Path,
+    typer.Option(
+        "--ankle", callback=shipped, help="Ankle stiffness (identify-ankle output or Table 3 YAML): the input of Eq. 9."
+    ),
 ]
 
 

@@ -19,12 +19,16 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
 )
 
 DataOpt = Annotated[
     Path,
     typer.Option(
-        "--data", "-d", help="thigh-torso-excitation dataset (HDF5) or CSV t_s,thigh_rad,hip_rad,knee_torque_nm,..."
+        "--data",
+        "-d",
+        callback=shipped,
+        help="thigh-torso-excitation dataset (HDF5) or CSV t_s,thigh_rad,hip_rad,knee_torque_nm,...",
     ),
 ]
 

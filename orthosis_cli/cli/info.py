@@ -7,11 +7,13 @@ from typing import Annotated
 
 import typer
 
-from orthosis_cli.cli.options import DebugOpt, JsonOpt, cli_errors, finish
+from orthosis_cli.cli.options import DebugOpt, JsonOpt, cli_errors, finish, shipped
 
 
 def main(
-    file: Annotated[Path, typer.Argument(help="Any orthosis-cli artefact (HDF5 or YAML).")],
+    file: Annotated[
+        Path, typer.Argument(callback=shipped, help="Any orthosis-cli artefact (HDF5 or YAML), or paper:NAME.")
+    ],
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:

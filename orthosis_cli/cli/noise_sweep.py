@@ -7,13 +7,15 @@ from typing import Annotated, Optional
 
 import typer
 
-from orthosis_cli.cli.options import ConfigOpt, DebugOpt, JsonOpt, ModelOpt, cli_errors, finish
+from orthosis_cli.cli.options import ConfigOpt, DebugOpt, JsonOpt, ModelOpt, cli_errors, finish, shipped
 
 
 def main(
     model: ModelOpt,
     config: ConfigOpt = None,
-    truth: Annotated[Optional[Path], typer.Option("--truth", help="Rig truth YAML (configs/rig/truth.yaml).")] = None,
+    truth: Annotated[
+        Optional[Path], typer.Option("--truth", callback=shipped, help="Rig truth YAML (configs/rig/truth.yaml).")
+    ] = None,
     scales: Annotated[
         Optional[list[float]], typer.Option("--scale", help="A noise multiplier (repeatable; default 0.25 .. 4).")
     ] = None,

@@ -18,8 +18,31 @@ from orthosis_cli.interrupts import Terminated
 if TYPE_CHECKING:
     from orthosis_cli.jobs import JobResult
 
+
+def shipped(value: Optional[Path]) -> Optional[Path]:
+    """Typer callback of an input file: a shipped name (``paper:mbc``, :mod:`orthosis_cli.resources`) as its path.
+
+    Parameters
+    ----------
+    value : Path, optional
+        What the user gave.
+    """
+    if value is None:
+        return None
+    from orthosis_cli.resources import resolve
+
+    try:
+        return resolve(value)
+    except OrthosisError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(exc.exit_code) from None
+
+
 ConfigOpt = Annotated[
-    Optional[Path], typer.Option("--config", "-c", help="YAML config for this command (defaults if omitted).")
+    Optional[Path],
+    typer.Option(
+        "--config", "-c", callback=shipped, help="YAML config for this command, or paper:NAME (defaults if omitted)."
+    ),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", "-o", help="Output artefact (.h5, or .yaml where supported).")]
 OptOutOpt = Annotated[Optional[Path], typer.Option("--out", "-o", help="Optional output artefact.")]
@@ -30,7 +53,9 @@ SetOpt = Annotated[
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a machine-readable summary on stdout.")]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks for errors.")]
-ModelOpt = Annotated[Path, typer.Option("--model", "-m", help="Model artefact (YAML or HDF5).")]
+ModelOpt = Annotated[
+    Path, typer.Option("--model", "-m", callback=shipped, help="Model artefact (YAML or HDF5), or paper:model.")
+]
 ModelSetOpt = Annotated[
     Optional[list[str]],
     typer.Option(
@@ -38,7 +63,10 @@ ModelSetOpt = Annotated[
         help="Override one model value: dotted.key=value, e.g. assumptions.supported_mass_kg=23 (repeatable).",
     ),
 ]
-ControllerOpt = Annotated[Path, typer.Option("--controller", help="Controller gains artefact (YAML or HDF5).")]
+ControllerOpt = Annotated[
+    Path,
+    typer.Option("--controller", callback=shipped, help="Controller gains artefact (YAML or HDF5), or paper:NAME."),
+]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (results are reproducible for a given seed).")]
 WorkersOpt = Annotated[
     Optional[int], typer.Option("--workers", "-j", min=1, help="Local worker processes (default: all cores).")

@@ -7,16 +7,19 @@ from typing import Annotated, Optional
 
 import typer
 
-from orthosis_cli.cli.options import ConfigOpt, DebugOpt, OverwriteOpt, SetOpt, cli_errors, overrides
+from orthosis_cli.cli.options import ConfigOpt, DebugOpt, OverwriteOpt, SetOpt, cli_errors, overrides, shipped
 
 
 def main(
     experiment: Annotated[str, typer.Option("--experiment", "-e", help="Which fixture/pose to serve (as run-rig).")],
     model: Annotated[
-        Optional[Path], typer.Option("--model", "-m", help="Model for the device (unless the truth file has one).")
+        Optional[Path],
+        typer.Option("--model", "-m", callback=shipped, help="Model for the device (unless the truth file has one)."),
     ] = None,
     config: ConfigOpt = None,
-    truth: Annotated[Optional[Path], typer.Option("--truth", help="Device ground truth YAML.")] = None,
+    truth: Annotated[
+        Optional[Path], typer.Option("--truth", callback=shipped, help="Device ground truth YAML.")
+    ] = None,
     set_: SetOpt = None,
     seed: Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the config).")] = None,
     transport: Annotated[

@@ -20,6 +20,7 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
 )
 
 ExperimentOpt = Annotated[
@@ -28,7 +29,9 @@ ExperimentOpt = Annotated[
 ]
 TruthOpt = Annotated[
     Optional[Path],
-    typer.Option("--truth", help="Device ground truth YAML (configs/rig/truth.yaml); --set truth.KEY=V."),
+    typer.Option(
+        "--truth", callback=shipped, help="Device ground truth YAML (configs/rig/truth.yaml); --set truth.KEY=V."
+    ),
 ]
 
 
@@ -37,7 +40,8 @@ def main(
     experiment: ExperimentOpt,
     out: OutOpt,
     controller: Annotated[
-        Optional[Path], typer.Option("--controller", help="Controller gains artefact (crouch-to-stand).")
+        Optional[Path],
+        typer.Option("--controller", callback=shipped, help="Controller gains artefact (crouch-to-stand)."),
     ] = None,
     transport: Annotated[str, typer.Option("--transport", "-t", help="virtual | slcan | socketcan.")] = "virtual",
     channel: Annotated[

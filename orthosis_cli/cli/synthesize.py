@@ -23,6 +23,7 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
 )
 from orthosis_cli.cli.progress import ProgressBar
 
@@ -44,7 +45,11 @@ ObjectiveOpt = Annotated[
 ]
 StartOpt = Annotated[
     Optional[Path],
-    typer.Option("--start", help="Viability design: start from these gains (or a synthesis artefact's LQR weights)."),
+    typer.Option(
+        "--start",
+        callback=shipped,
+        help="Viability design: start from these gains (or a synthesis artefact's LQR weights).",
+    ),
 ]
 YamlOutOpt = Annotated[
     Optional[Path],
