@@ -89,7 +89,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             cmd = [str(exe), "robustness", "--model", str(PAPER / "model.yaml"), "--controller",
                    str(PAPER / f"{args.controller}.yaml"), "--config", str(PAPER / "robustness.yaml"),
-                   "--out", str(Path(tmp) / "rob.h5"), "--workers", "2"]  # fmt: skip
+                   "--out", str(Path(tmp) / "rob.h5"), "--workers", "2", "--overwrite"]  # fmt: skip
             walls = []
             for _ in range(3):
                 t0 = time.perf_counter()
@@ -100,7 +100,7 @@ def main() -> int:
             walls = []
             for _ in range(3):
                 t0 = time.perf_counter()
-                subprocess.run([*cmd, "--map", "--overwrite"], check=True, capture_output=True)
+                subprocess.run([*cmd, "--map"], check=True, capture_output=True)
                 walls.append(time.perf_counter() - t0)
             med = statistics.median(walls)
             print(f"... with --map (13 x 33 cells x {cfg.map.draws} draws): {med:.2f} s (median of 3)")
