@@ -23,6 +23,7 @@ from orthosis_cli.control.controllers import (
     read_spec,
 )
 from orthosis_cli.control.linearize import linear_friction
+from orthosis_cli.errors import SynthesisError
 from orthosis_cli.model import Q0, Model
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.sim import kernel
@@ -265,3 +266,33 @@ def test_the_third_condition_stops_the_frictionless_mbc_hyperextending_the_knee(
     assert not third.metrics.hyperextended and third.metrics.peak_knee_hyperextension_deg < 0.5
     assert third.metrics.settling_time_s < 2.7 and third.metrics.final_error_deg < 0.1
     assert analyze(model, make_controller(read_spec(paper_dir / "mbc_third.yaml"), model)).stable
+
+
+def test_pole_placement_places_the_integral_mbcs_augmented_poles(model: Model, tmp_path: Path) -> None:
+    from orthosis_cli.control.objective import ObjectiveConfig
+    from orthosis_cli.control.problems import IntegralPlacement, MBCProblem, build_problem
+
+    ip = IntegralPlacement(enabled=True)
+    problem = MBCProblem.build(model, "viscous", ObjectiveConfig(), integral=ip)
+    assert problem.n_variables == 10 and problem.names[-2:] == ("k_ih", "k_ik")
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        x = np.concatenate([rng.uniform(-20, 20, 8), rng.uniform(-50, 50, 2)])
+        ev = problem.evaluate(x)
+        a = analyze(model, make_controller(problem.spec(x), model))
+        # the affine 8x8 loop of the problem is analyze's augmented loop of the same controller
+        np.testing.assert_allclose(ev.A, a.A, rtol=1e-12, atol=1e-12)
+        assert abs(ev.terms.J - a.terms.J) <= 1e-9 * abs(a.terms.J)
+    with pytest.raises(SynthesisError, match=r"integral\.enabled"):
+        build_problem(model, "lqr", "viscous", ObjectiveConfig(), integral=ip)
+    out = tmp_path / "s.h5"
+    args = ["synthesize", "--model", str(Path(__file__).parent.parent / "configs/paper/model.yaml"), "--type", "mbc"]
+    args += ["--set", "integral.enabled=true", "--set", "starts=2", "--set", "annealing.maxiter=20", "--set"]
+    args += ["selection=lowest-J-stable-feasible", "--set", "screen.enabled=false", "--out", str(out), "--json"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    spec = read_spec(out.with_suffix(".yaml"))
+    assert spec.integral is not None and spec.integral.k_ih is not None
+    with h5py.File(out) as fh:
+        assert fh["chosen/eigenvalues"].shape == (8, 2)
+        assert fh["chosen/gains"].attrs["names"].endswith("k_ih,k_ik")

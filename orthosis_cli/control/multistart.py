@@ -116,7 +116,7 @@ def run_start(task: StartTask) -> StartResult:
         lo, hi = task.bounds
         res = dual_annealing(
             problem.value,
-            bounds=[(lo, hi)] * problem.n_variables,
+            bounds=problem.variable_bounds((lo, hi)),
             x0=task.x0,
             maxiter=a.maxiter,
             initial_temp=a.initial_temp,

@@ -22,7 +22,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.control.controllers import Controller, LinearController, MBCGains, MomentumController
+from orthosis_cli.config import FieldError
+from orthosis_cli.control.controllers import (
+    MBC_GAIN_NAMES,
+    Controller,
+    ControllerSpec,
+    IntegralAction,
+    LinearController,
+    MBCGains,
+    MomentumController,
+    make_controller,
+)
 from orthosis_cli.control.linearize import linear_plant, mbc_affine
 from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
 from orthosis_cli.control.objective import ObjectiveConfig, ObjectiveTerms, objective_terms
@@ -65,22 +75,96 @@ class Evaluation:
 
 
 @dataclass(frozen=True)
-class MBCProblem:
-    """J of the eight MBC gains through the affine closed loop A(k) = A0 + sum k_i A_i.
+class IntegralPlacement:
+    """Place the MBC's augmented poles: its integral gains k_ih, k_ik as decision variables 9 and 10.
 
-    ``W`` stacks the flattened A_i, P_i and D_i (8 x 48) so that one
-    evaluation is one vector-matrix product, one 6x6 eigenvalue problem and
-    :func:`objective_terms`.
+    The closed loop is then the 8x8 of :func:`~orthosis_cli.control.linearize.augmented_closed_loop`,
+    still affine in every decision variable, and J and stability are those of its eight eigenvalues.
+    """
+
+    enabled: bool = False
+    #: the box of k_ih and k_ik, Nm/(rad s)
+    bounds: tuple[float, float] = (-50.0, 50.0)
+    state_limit_rad_s: float = 0.5
+    torque_limit_nm: float = 17.2
+
+    def __post_init__(self) -> None:
+        lo, hi = self.bounds
+        if not lo < hi:
+            raise FieldError("bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
+        if not self.state_limit_rad_s > 0:
+            raise FieldError("state_limit_rad_s", f"must be positive, got {self.state_limit_rad_s!r}")
+        if not self.torque_limit_nm > 0:
+            raise FieldError("torque_limit_nm", f"must be positive, got {self.torque_limit_nm!r}")
+
+
+@dataclass(frozen=True)
+class MBCProblem:
+    """J of the MBC's gains through the affine closed loop A(k) = A0 + sum k_i A_i.
+
+    ``W`` stacks the flattened A_i, P_i and D_i (one row per decision variable) so that one
+    evaluation is one vector-matrix product, one eigenvalue problem (6x6, or 8x8 with ``integral``)
+    and :func:`objective_terms`.
     """
 
     c: Array
     W: Array
     objective: ObjectiveConfig
+    n_state: int = 6
+    integral: IntegralPlacement | None = None
 
-    n_variables = 8
+    @property
+    def n_variables(self) -> int:
+        """The decision variables: the eight gains of Eq. 15, then k_ih and k_ik with integral action."""
+        return 8 + (2 if self.integral is not None else 0)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The decision variables' names."""
+        return MBC_GAIN_NAMES + (("k_ih", "k_ik") if self.integral is not None else ())
+
+    def variable_bounds(self, bounds: tuple[float, float]) -> list[tuple[float, float]]:
+        """Each decision variable's box: ``bounds`` for the gains, the integral box for k_ih and k_ik.
+
+        Parameters
+        ----------
+        bounds : (float, float)
+            The box of the eight gains of Eq. 15.
+        """
+        extra = [self.integral.bounds] * 2 if self.integral is not None else []
+        return [bounds] * 8 + extra
+
+    def spec(self, x: ArrayLike, description: str = "") -> ControllerSpec:
+        """The controller artefact of a decision vector.
+
+        Parameters
+        ----------
+        x : array_like
+            The decision vector.
+        description : str
+            The spec's description.
+        """
+        xa = np.asarray(x, dtype=float)
+        i = self.integral
+        integral = None
+        if i is not None:
+            integral = IntegralAction(
+                k_ih=float(xa[8]),
+                k_ik=float(xa[9]),
+                state_limit_rad_s=i.state_limit_rad_s,
+                torque_limit_nm=i.torque_limit_nm,
+            )
+        return ControllerSpec(type="mbc", mbc=MBCGains.from_array(xa[:8]), integral=integral, description=description)
 
     @classmethod
-    def build(cls, model: Model, friction_mode: str, objective: ObjectiveConfig, foot: bool = True) -> MBCProblem:
+    def build(
+        cls,
+        model: Model,
+        friction_mode: str,
+        objective: ObjectiveConfig,
+        foot: bool = True,
+        integral: IntegralPlacement | None = None,
+    ) -> MBCProblem:
         """The problem for one model: :func:`mbc_affine` flattened into ``c`` and ``W``.
 
         Parameters
@@ -93,15 +177,35 @@ class MBCProblem:
             The weights and limits of Eq. 18-19.
         foot : bool
             Whether the foot's stiffness acts on the linearised plant.
+        integral : IntegralPlacement, optional
+            With it (and ``enabled``), k_ih and k_ik are decision variables and A is the 8x8 loop.
         """
         aff = mbc_affine(model, friction_mode, foot)
-        c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
-        W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
-        return cls(c=c, W=W, objective=objective)
+        if integral is None or not integral.enabled:
+            c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
+            W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
+            return cls(c=c, W=W, objective=objective)
+        # the augmented loop [dq, qdot, z1, z2]: z_j integrates the MBC's ankle (j = 1) and knee (j = 2) errors,
+        # and k_ih, k_ik feed them to the knee and hip torques through B
+        B = linear_plant(model, friction_mode, foot).B
+        A0 = np.zeros((8, 8))
+        A0[:6, :6] = aff.A0
+        A0[6, 0] = A0[7, 1] = 1.0
+        Ak = np.zeros((10, 8, 8))
+        Ak[:8, :6, :6] = aff.Ak
+        Ak[8, 3:6, 6] = B[:, 0]
+        Ak[9, 3:6, 7] = B[:, 1]
+        Pk = np.concatenate([aff.Pk, np.zeros((2, 2, 3))])
+        Dk = np.concatenate([aff.Dk, np.zeros((2, 2, 3))])
+        c = np.concatenate([A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
+        W = np.concatenate([Ak.reshape(10, 64), Pk.reshape(10, 6), Dk.reshape(10, 6)], axis=1)
+        return cls(c=c, W=W, objective=objective, n_state=8, integral=integral)
 
     def _split(self, y: Array) -> tuple[Array, Array, Array]:
         lead = y.shape[:-1]
-        return y[..., :36].reshape(*lead, 6, 6), y[..., 36:42].reshape(*lead, 2, 3), y[..., 42:].reshape(*lead, 2, 3)
+        n = self.n_state * self.n_state
+        A = y[..., :n].reshape(*lead, self.n_state, self.n_state)
+        return A, y[..., n : n + 6].reshape(*lead, 2, 3), y[..., n + 6 :].reshape(*lead, 2, 3)
 
     def value(self, x: Array) -> float:
         """J of one gain vector: what the optimiser minimises.
@@ -148,8 +252,9 @@ class MBCProblem:
 
     def gain_map(self) -> tuple[Array, Array, Array]:
         """(y0, M, limits): the 12 entries of P and D are y0 + M k, each bounded by its limit."""
-        y0 = self.c[36:]
-        M = self.W[:, 36:].T
+        n = self.n_state * self.n_state
+        y0 = self.c[n:]
+        M = self.W[:, n:].T
         cfg = self.objective
         lim = np.concatenate([np.full(6, cfg.p_limit_nm_per_rad), np.full(6, cfg.d_limit_nm_s_per_rad)])
         return y0, M, lim
@@ -250,7 +355,12 @@ Problem = MBCProblem | LQRProblem
 
 
 def build_problem(
-    model: Model, kind: str, friction_mode: str, objective: ObjectiveConfig, foot: bool = True
+    model: Model,
+    kind: str,
+    friction_mode: str,
+    objective: ObjectiveConfig,
+    foot: bool = True,
+    integral: IntegralPlacement | None = None,
 ) -> Problem:
     """The problem of one synthesis type, linearised in ``friction_mode``.
 
@@ -266,10 +376,17 @@ def build_problem(
         The weights and limits of Eq. 18-19.
     foot : bool
         Whether the foot's stiffness acts on the linearised plant.
+    integral : IntegralPlacement, optional
+        The MBC's integral gains as decision variables (refused for the LQR).
     """
     if kind == "mbc":
-        return MBCProblem.build(model, friction_mode, objective, foot)
+        return MBCProblem.build(model, friction_mode, objective, foot, integral)
     if kind == "lqr":
+        if integral is not None and integral.enabled:
+            raise SynthesisError(
+                "integral.enabled: pole placement places the MBC's integral gains; for the LQR's structure with "
+                "integral action use --objective viability --type linear --set variant.integral=true"
+            )
         return LQRProblem.build(model, friction_mode, objective, foot)
     raise SynthesisError(f"--type: expected one of {', '.join(SYNTHESIS_TYPES)}, got {kind!r}")
 
@@ -288,6 +405,8 @@ def controller_of(model: Model, problem: Problem, x: ArrayLike) -> Controller:
     """
     xa = np.asarray(x, dtype=float)
     if isinstance(problem, MBCProblem):
+        if problem.integral is not None:
+            return make_controller(problem.spec(xa), model)
         return MomentumController(model, MBCGains.from_array(xa))
     K = problem.gain(xa)
     return LinearController(K[:, :3], K[:, 3:])

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -66,6 +66,16 @@ def mbc_proposal(problem: MBCProblem, bounds: tuple[float, float]) -> Proposal:
     bounds : (float, float)
         Lower and upper bound of every gain (the box ``[lo, hi]^8``).
     """
+    if problem.n_variables > 8:
+        # the integral gains do not enter P or D: the gains' parallelepiped times the integral gains' box
+        base = mbc_proposal(replace(problem, W=problem.W[:8], integral=None, n_state=problem.n_state), bounds)
+        boxes = problem.variable_bounds(bounds)[8:]
+        ilo = np.array([b[0] for b in boxes])
+        ihi = np.array([b[1] for b in boxes])
+        T = np.zeros((problem.n_variables, problem.n_variables))
+        T[:8, :8] = base.T
+        T[8:, 8:] = np.diag((ihi - ilo) / 2)
+        return Proposal(np.concatenate([base.offset, (ilo + ihi) / 2]), T, base.volume * float(np.prod(ihi - ilo)))
     lo, hi = bounds
     n = problem.n_variables
     box = Proposal(offset=np.full(n, (lo + hi) / 2), T=np.eye(n) * (hi - lo) / 2, volume=(hi - lo) ** n)
@@ -112,14 +122,15 @@ def sample_starts(
     """
     if isinstance(problem, MBCProblem):
         proposal = mbc_proposal(problem, bounds)
-        lo, hi = bounds
+        vb = np.array(problem.variable_bounds(bounds))
+        lo, hi = vb[:, 0], vb[:, 1]
         batch = _SAMPLE_BATCH["mbc"]
     else:
         batch = _SAMPLE_BATCH["lqr"]
         r = lqr_start_range
         nv = problem.n_variables
         proposal = Proposal(offset=np.zeros(nv), T=np.eye(nv) * r, volume=(2 * r) ** nv)
-        lo, hi = -math.inf, math.inf
+        lo, hi = np.full(nv, -math.inf), np.full(nv, math.inf)
     found: list[Array] = []
     drawn = 0
     while len(found) < n and drawn < budget:

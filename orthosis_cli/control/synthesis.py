@@ -34,7 +34,6 @@ from orthosis_cli.control.controllers import (
     MBC_GAIN_NAMES,
     ControllerSpec,
     LinearGains,
-    MBCGains,
     read_spec,
     spec_to_mapping,
 )
@@ -48,7 +47,14 @@ from orthosis_cli.control.multistart import (
     run_starts,
 )
 from orthosis_cli.control.objective import ObjectiveConfig
-from orthosis_cli.control.problems import Evaluation, MBCProblem, Problem, build_problem, is_stable
+from orthosis_cli.control.problems import (
+    Evaluation,
+    IntegralPlacement,
+    MBCProblem,
+    Problem,
+    build_problem,
+    is_stable,
+)
 from orthosis_cli.control.sampling import sample_starts
 from orthosis_cli.control.selection import ScreenVerdict, select
 from orthosis_cli.errors import ArtefactError, ConfigError, SynthesisError
@@ -69,6 +75,8 @@ class PolePlacementConfig:
     friction_mode: Literal["viscous", "smoothed", "paper"] = "viscous"
     #: the linearised plant's foot stiffness; false: the pendulum without the foot spring (Sect. 6)
     ankle_stiffness: bool = True
+    #: the MBC with integral action: k_ih and k_ik placed with the gains, on the 8x8 loop
+    integral: IntegralPlacement = IntegralPlacement()
     starts: int = 100
     #: lower and upper bound of every MBC gain (the annealing box; paper: -100, 100)
     bounds: tuple[float, float] = (-100.0, 100.0)
@@ -132,7 +140,10 @@ class SynthesisResult:
     def gains_dict(self) -> dict[str, Any]:
         """The chosen gains by name (MBC) or as P and D (LQR)."""
         if self.spec.mbc is not None:
-            return dict(zip(MBC_GAIN_NAMES, self.spec.mbc.as_array().tolist(), strict=True))
+            out = dict(zip(MBC_GAIN_NAMES, self.spec.mbc.as_array().tolist(), strict=True))
+            if self.spec.integral is not None:
+                out.update(k_ih=self.spec.integral.k_ih, k_ik=self.spec.integral.k_ik)
+            return out
         assert self.spec.linear is not None
         return {"P_nm_per_rad": self.spec.linear.P_nm_per_rad, "D_nm_s_per_rad": self.spec.linear.D_nm_s_per_rad}
 
@@ -203,7 +214,7 @@ def synthesize(
     if cfg.selection == "lowest-J-screened" and screen is None:
         raise SynthesisError("selection lowest-J-screened: the screen did not run (screen.enabled: false)")
     t0 = time.perf_counter()
-    problem = build_problem(model, kind, cfg.friction_mode, cfg.objective, cfg.ankle_stiffness)
+    problem = build_problem(model, kind, cfg.friction_mode, cfg.objective, cfg.ankle_stiffness, cfg.integral)
     sampler_seq, starts_seq = np.random.SeedSequence(seed).spawn(2)
     x0s, drawn = sample_starts(
         problem,
@@ -225,10 +236,9 @@ def synthesize(
     ev = problem.evaluate(x)
     Q = R = None
     if isinstance(problem, MBCProblem):
-        spec = ControllerSpec(
-            type="mbc",
-            mbc=MBCGains.from_array(x),
-            description=f"synthesized MBC (seed {seed}, start {idx}, J = {ev.terms.J:.4f}, {cfg.friction_mode})",
+        what = "MBC with integral action" if problem.integral is not None else "MBC"
+        spec = problem.spec(
+            x, f"synthesized {what} (seed {seed}, start {idx}, J = {ev.terms.J:.4f}, {cfg.friction_mode})"
         )
     else:
         K = problem.gain(x)
@@ -292,6 +302,10 @@ def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: boo
     return out_p, yaml_p
 
 
+def _mbc_names(result: SynthesisResult) -> tuple[str, ...]:
+    return MBC_GAIN_NAMES + (("k_ih", "k_ik") if result.spec.integral is not None else ())
+
+
 def write_result(
     result: SynthesisResult,
     out: str | Path,
@@ -347,7 +361,7 @@ def write_result(
             g.attrs[k] = v
         if result.kind == "mbc":
             g["gains"] = np.asarray(result.chosen_start.x)
-            g["gains"].attrs["names"] = ",".join(MBC_GAIN_NAMES)
+            g["gains"].attrs["names"] = ",".join(_mbc_names(result))
         else:
             assert result.spec.linear is not None and result.Q is not None and result.R is not None
             g["gains"] = np.hstack([result.spec.linear.P, result.spec.linear.D])
@@ -366,7 +380,7 @@ def write_result(
         g["D"].attrs["description"] = "dK/dqdot at upright (Eq. 20), Nm s/rad"
         s = fh.create_group("starts")
         s.attrs["samples_drawn"] = result.samples_drawn
-        s.attrs["variables"] = ",".join(MBC_GAIN_NAMES) if result.kind == "mbc" else "log-Cholesky Q (21), R (3)"
+        s.attrs["variables"] = ",".join(_mbc_names(result)) if result.kind == "mbc" else "log-Cholesky Q (21), R (3)"
         s["start_points"] = np.array([r.x0 for r in starts])
         s["final_points"] = np.array([r.x for r in starts])
         s["J"] = np.array([r.J for r in starts])
