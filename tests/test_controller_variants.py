@@ -270,19 +270,26 @@ def test_the_third_condition_stops_the_frictionless_mbc_hyperextending_the_knee(
 
 def test_pole_placement_places_the_integral_mbcs_augmented_poles(model: Model, tmp_path: Path) -> None:
     from orthosis_cli.control.objective import ObjectiveConfig
-    from orthosis_cli.control.problems import IntegralPlacement, MBCProblem, build_problem
+    from orthosis_cli.control.problems import IntegralPlacement, MBCProblem, ThirdPlacement, build_problem
 
     ip = IntegralPlacement(enabled=True)
     problem = MBCProblem.build(model, "viscous", ObjectiveConfig(), integral=ip)
     assert problem.n_variables == 10 and problem.names[-2:] == ("k_ih", "k_ik")
     rng = np.random.default_rng(1)
-    for _ in range(5):
-        x = np.concatenate([rng.uniform(-20, 20, 8), rng.uniform(-50, 50, 2)])
-        ev = problem.evaluate(x)
-        a = analyze(model, make_controller(problem.spec(x), model))
-        # the affine 8x8 loop of the problem is analyze's augmented loop of the same controller
-        np.testing.assert_allclose(ev.A, a.A, rtol=1e-12, atol=1e-12)
-        assert abs(ev.terms.J - a.terms.J) <= 1e-9 * abs(a.terms.J)
+    tp = ThirdPlacement(enabled=True)
+    for p in (
+        problem,
+        MBCProblem.build(model, "viscous", ObjectiveConfig(), integral=ip, third=tp),
+        MBCProblem.build(model, "viscous", ObjectiveConfig(), third=tp, foot_in_momentum=True),
+    ):
+        for _ in range(4):
+            x = np.concatenate([rng.uniform(-20, 20, 8), rng.uniform(-20, 20, p.n_variables - 8)])
+            ev = p.evaluate(x)
+            a = analyze(model, make_controller(p.spec(x), model))
+            # the problem's affine loop is analyze's (augmented) loop of the same controller
+            np.testing.assert_allclose(ev.A, a.A, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(ev.D, a.D, rtol=1e-12, atol=1e-12)
+            assert abs(ev.terms.J - a.terms.J) <= 1e-9 * abs(a.terms.J)
     with pytest.raises(SynthesisError, match=r"integral\.enabled"):
         build_problem(model, "lqr", "viscous", ObjectiveConfig(), integral=ip)
     out = tmp_path / "s.h5"

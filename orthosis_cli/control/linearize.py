@@ -195,7 +195,9 @@ class AffineClosedLoop:
         return A, P, D
 
 
-def mbc_affine(model: Model, friction_mode: str = "viscous", foot: bool = True) -> AffineClosedLoop:
+def mbc_affine(
+    model: Model, friction_mode: str = "viscous", foot: bool = True, foot_in_momentum: bool = False
+) -> AffineClosedLoop:
     """The MBC's closed loop as an affine map of its eight gains (Appendix 2), built once per model.
 
     Parameters
@@ -206,9 +208,11 @@ def mbc_affine(model: Model, friction_mode: str = "viscous", foot: bool = True) 
         How friction enters, one of :data:`FRICTION_MODES` (see :func:`linear_friction`).
     foot : bool
         Whether the foot's stiffness acts on the plant.
+    foot_in_momentum : bool
+        Whether the MBC's momentum terms include the foot's torque (:func:`mbc_basis`).
     """
     plant = linear_plant(model, friction_mode, foot)
-    P0, Pk, D0, Dk = mbc_basis(model)
+    P0, Pk, D0, Dk = mbc_basis(model, foot_in_momentum)
     A0 = plant.closed_loop(P0, D0)
     # A is affine in (P, D), so each gain's matrix is the response to its basis minus A0's P/D part
     Z = np.zeros((2, 3))

@@ -31,7 +31,9 @@ from orthosis_cli.control.controllers import (
     LinearController,
     MBCGains,
     MomentumController,
+    ThirdCondition,
     make_controller,
+    null_space_row,
 )
 from orthosis_cli.control.linearize import linear_plant, mbc_affine
 from orthosis_cli.control.lqr import N_WEIGHT_VARIABLES, lqr_gain, open_loop, weights_from_vector
@@ -99,6 +101,20 @@ class IntegralPlacement:
 
 
 @dataclass(frozen=True)
+class ThirdPlacement:
+    """Place the third condition's gains k_nu_knee, k_nu_hip with the MBC's (they enter D only)."""
+
+    enabled: bool = False
+    #: the box of k_nu_knee and k_nu_hip, Nm s/rad
+    bounds: tuple[float, float] = (-20.0, 20.0)
+
+    def __post_init__(self) -> None:
+        lo, hi = self.bounds
+        if not lo < hi:
+            raise FieldError("bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
+
+
+@dataclass(frozen=True)
 class MBCProblem:
     """J of the MBC's gains through the affine closed loop A(k) = A0 + sum k_i A_i.
 
@@ -112,19 +128,24 @@ class MBCProblem:
     objective: ObjectiveConfig
     n_state: int = 6
     integral: IntegralPlacement | None = None
+    third: ThirdPlacement | None = None
+    foot_in_momentum: bool = False
 
     @property
     def n_variables(self) -> int:
-        """The decision variables: the eight gains of Eq. 15, then k_ih and k_ik with integral action."""
-        return 8 + (2 if self.integral is not None else 0)
+        """The decision variables: the eight gains of Eq. 15, then k_ih, k_ik, then k_nu_knee, k_nu_hip."""
+        return len(self.names)
 
     @property
     def names(self) -> tuple[str, ...]:
         """The decision variables' names."""
-        return MBC_GAIN_NAMES + (("k_ih", "k_ik") if self.integral is not None else ())
+        extra = (("k_ih", "k_ik") if self.integral is not None else ()) + (
+            ("k_nu_knee", "k_nu_hip") if self.third is not None else ()
+        )
+        return MBC_GAIN_NAMES + extra
 
     def variable_bounds(self, bounds: tuple[float, float]) -> list[tuple[float, float]]:
-        """Each decision variable's box: ``bounds`` for the gains, the integral box for k_ih and k_ik.
+        """Each decision variable's box: ``bounds`` for the gains, then the integral and third-condition boxes.
 
         Parameters
         ----------
@@ -132,6 +153,7 @@ class MBCProblem:
             The box of the eight gains of Eq. 15.
         """
         extra = [self.integral.bounds] * 2 if self.integral is not None else []
+        extra += [self.third.bounds] * 2 if self.third is not None else []
         return [bounds] * 8 + extra
 
     def spec(self, x: ArrayLike, description: str = "") -> ControllerSpec:
@@ -146,7 +168,8 @@ class MBCProblem:
         """
         xa = np.asarray(x, dtype=float)
         i = self.integral
-        integral = None
+        integral = third = None
+        j = 8
         if i is not None:
             integral = IntegralAction(
                 k_ih=float(xa[8]),
@@ -154,7 +177,17 @@ class MBCProblem:
                 state_limit_rad_s=i.state_limit_rad_s,
                 torque_limit_nm=i.torque_limit_nm,
             )
-        return ControllerSpec(type="mbc", mbc=MBCGains.from_array(xa[:8]), integral=integral, description=description)
+            j = 10
+        if self.third is not None:
+            third = ThirdCondition(k_nu_knee=float(xa[j]), k_nu_hip=float(xa[j + 1]))
+        return ControllerSpec(
+            type="mbc",
+            mbc=MBCGains.from_array(xa[:8]),
+            integral=integral,
+            third_condition=third,
+            foot_in_momentum=self.foot_in_momentum,
+            description=description,
+        )
 
     @classmethod
     def build(
@@ -164,6 +197,8 @@ class MBCProblem:
         objective: ObjectiveConfig,
         foot: bool = True,
         integral: IntegralPlacement | None = None,
+        third: ThirdPlacement | None = None,
+        foot_in_momentum: bool = False,
     ) -> MBCProblem:
         """The problem for one model: :func:`mbc_affine` flattened into ``c`` and ``W``.
 
@@ -179,27 +214,53 @@ class MBCProblem:
             Whether the foot's stiffness acts on the linearised plant.
         integral : IntegralPlacement, optional
             With it (and ``enabled``), k_ih and k_ik are decision variables and A is the 8x8 loop.
+        third : ThirdPlacement, optional
+            With it (and ``enabled``), k_nu_knee and k_nu_hip are decision variables (they enter D).
+        foot_in_momentum : bool
+            The MBC's momentum terms include the foot's torque.
         """
-        aff = mbc_affine(model, friction_mode, foot)
-        if integral is None or not integral.enabled:
-            c = np.concatenate([aff.A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
-            W = np.concatenate([aff.Ak.reshape(8, 36), aff.Pk.reshape(8, 6), aff.Dk.reshape(8, 6)], axis=1)
-            return cls(c=c, W=W, objective=objective)
-        # the augmented loop [dq, qdot, z1, z2]: z_j integrates the MBC's ankle (j = 1) and knee (j = 2) errors,
-        # and k_ih, k_ik feed them to the knee and hip torques through B
-        B = linear_plant(model, friction_mode, foot).B
-        A0 = np.zeros((8, 8))
+        aff = mbc_affine(model, friction_mode, foot, foot_in_momentum)
+        ip = integral if integral is not None and integral.enabled else None
+        tp = third if third is not None and third.enabled else None
+        n = 6 if ip is None else 8  # the state: 6, or 8 with the two integrators
+        A0 = np.zeros((n, n))
         A0[:6, :6] = aff.A0
-        A0[6, 0] = A0[7, 1] = 1.0
-        Ak = np.zeros((10, 8, 8))
-        Ak[:8, :6, :6] = aff.Ak
-        Ak[8, 3:6, 6] = B[:, 0]
-        Ak[9, 3:6, 7] = B[:, 1]
-        Pk = np.concatenate([aff.Pk, np.zeros((2, 2, 3))])
-        Dk = np.concatenate([aff.Dk, np.zeros((2, 2, 3))])
+        As, Ps, Ds = [], [], []
+        for k in range(8):
+            Ak = np.zeros((n, n))
+            Ak[:6, :6] = aff.Ak[k]
+            As.append(Ak)
+            Ps.append(aff.Pk[k])
+            Ds.append(aff.Dk[k])
+        plant = linear_plant(model, friction_mode, foot)
+        zero = np.zeros((2, 3))
+        if ip is not None:
+            # the augmented loop [dq, qdot, z1, z2]: z_j integrates the MBC's ankle (j = 1) and knee (j = 2)
+            # errors, and k_ih, k_ik feed them to the knee and hip torques through B
+            A0[6, 0] = A0[7, 1] = 1.0
+            for col in (0, 1):
+                Ak = np.zeros((n, n))
+                Ak[3:6, 6 + col] = plant.B[:, col]
+                As.append(Ak)
+                Ps.append(zero)
+                Ds.append(zero)
+        if tp is not None:
+            # u_r += k_nu_r nu, and nu = row . qdot at upright rest: a row of D each
+            row = null_space_row(model)
+            for r in (0, 1):
+                dD = np.zeros((2, 3))
+                dD[r] = row
+                Ak = np.zeros((n, n))
+                Ak[3:6, 3:6] = plant.B @ dD
+                As.append(Ak)
+                Ps.append(zero)
+                Ds.append(dD)
+        m = len(As)
         c = np.concatenate([A0.ravel(), aff.P0.ravel(), aff.D0.ravel()])
-        W = np.concatenate([Ak.reshape(10, 64), Pk.reshape(10, 6), Dk.reshape(10, 6)], axis=1)
-        return cls(c=c, W=W, objective=objective, n_state=8, integral=integral)
+        W = np.concatenate(
+            [np.array(As).reshape(m, n * n), np.array(Ps).reshape(m, 6), np.array(Ds).reshape(m, 6)], axis=1
+        )
+        return cls(c=c, W=W, objective=objective, n_state=n, integral=ip, third=tp, foot_in_momentum=foot_in_momentum)
 
     def _split(self, y: Array) -> tuple[Array, Array, Array]:
         lead = y.shape[:-1]
@@ -361,6 +422,8 @@ def build_problem(
     objective: ObjectiveConfig,
     foot: bool = True,
     integral: IntegralPlacement | None = None,
+    third: ThirdPlacement | None = None,
+    foot_in_momentum: bool = False,
 ) -> Problem:
     """The problem of one synthesis type, linearised in ``friction_mode``.
 
@@ -378,15 +441,21 @@ def build_problem(
         Whether the foot's stiffness acts on the linearised plant.
     integral : IntegralPlacement, optional
         The MBC's integral gains as decision variables (refused for the LQR).
+    third : ThirdPlacement, optional
+        The MBC's third-condition gains as decision variables (refused for the LQR).
+    foot_in_momentum : bool
+        The MBC's momentum terms include the foot's torque (refused for the LQR).
     """
     if kind == "mbc":
-        return MBCProblem.build(model, friction_mode, objective, foot, integral)
+        return MBCProblem.build(model, friction_mode, objective, foot, integral, third, foot_in_momentum)
     if kind == "lqr":
         if integral is not None and integral.enabled:
             raise SynthesisError(
                 "integral.enabled: pole placement places the MBC's integral gains; for the LQR's structure with "
                 "integral action use --objective viability --type linear --set variant.integral=true"
             )
+        if (third is not None and third.enabled) or foot_in_momentum:
+            raise SynthesisError("third_condition.enabled, foot_in_momentum: only the MBC has these terms")
         return LQRProblem.build(model, friction_mode, objective, foot)
     raise SynthesisError(f"--type: expected one of {', '.join(SYNTHESIS_TYPES)}, got {kind!r}")
 
@@ -405,7 +474,7 @@ def controller_of(model: Model, problem: Problem, x: ArrayLike) -> Controller:
     """
     xa = np.asarray(x, dtype=float)
     if isinstance(problem, MBCProblem):
-        if problem.integral is not None:
+        if problem.integral is not None or problem.third is not None or problem.foot_in_momentum:
             return make_controller(problem.spec(xa), model)
         return MomentumController(model, MBCGains.from_array(xa))
     K = problem.gain(xa)

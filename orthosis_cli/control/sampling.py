@@ -67,8 +67,9 @@ def mbc_proposal(problem: MBCProblem, bounds: tuple[float, float]) -> Proposal:
         Lower and upper bound of every gain (the box ``[lo, hi]^8``).
     """
     if problem.n_variables > 8:
-        # the integral gains do not enter P or D: the gains' parallelepiped times the integral gains' box
-        base = mbc_proposal(replace(problem, W=problem.W[:8], integral=None, n_state=problem.n_state), bounds)
+        # the gains' parallelepiped times the variants' box (the integral gains do not enter P or D; the
+        # third condition's do, and the feasibility check judges their sum)
+        base = mbc_proposal(replace(problem, W=problem.W[:8], integral=None, third=None), bounds)
         boxes = problem.variable_bounds(bounds)[8:]
         ilo = np.array([b[0] for b in boxes])
         ihi = np.array([b[1] for b in boxes])

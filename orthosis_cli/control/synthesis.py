@@ -52,6 +52,7 @@ from orthosis_cli.control.problems import (
     IntegralPlacement,
     MBCProblem,
     Problem,
+    ThirdPlacement,
     build_problem,
     is_stable,
 )
@@ -77,6 +78,10 @@ class PolePlacementConfig:
     ankle_stiffness: bool = True
     #: the MBC with integral action: k_ih and k_ik placed with the gains, on the 8x8 loop
     integral: IntegralPlacement = IntegralPlacement()
+    #: the MBC with the third condition: k_nu_knee and k_nu_hip placed with the gains
+    third_condition: ThirdPlacement = ThirdPlacement()
+    #: the MBC's momentum terms with the foot's torque (Sect. 6)
+    foot_in_momentum: bool = False
     starts: int = 100
     #: lower and upper bound of every MBC gain (the annealing box; paper: -100, 100)
     bounds: tuple[float, float] = (-100.0, 100.0)
@@ -143,6 +148,8 @@ class SynthesisResult:
             out = dict(zip(MBC_GAIN_NAMES, self.spec.mbc.as_array().tolist(), strict=True))
             if self.spec.integral is not None:
                 out.update(k_ih=self.spec.integral.k_ih, k_ik=self.spec.integral.k_ik)
+            if self.spec.third_condition is not None:
+                out.update(k_nu_knee=self.spec.third_condition.k_nu_knee, k_nu_hip=self.spec.third_condition.k_nu_hip)
             return out
         assert self.spec.linear is not None
         return {"P_nm_per_rad": self.spec.linear.P_nm_per_rad, "D_nm_s_per_rad": self.spec.linear.D_nm_s_per_rad}
@@ -214,7 +221,16 @@ def synthesize(
     if cfg.selection == "lowest-J-screened" and screen is None:
         raise SynthesisError("selection lowest-J-screened: the screen did not run (screen.enabled: false)")
     t0 = time.perf_counter()
-    problem = build_problem(model, kind, cfg.friction_mode, cfg.objective, cfg.ankle_stiffness, cfg.integral)
+    problem = build_problem(
+        model,
+        kind,
+        cfg.friction_mode,
+        cfg.objective,
+        cfg.ankle_stiffness,
+        cfg.integral,
+        cfg.third_condition,
+        cfg.foot_in_momentum,
+    )
     sampler_seq, starts_seq = np.random.SeedSequence(seed).spawn(2)
     x0s, drawn = sample_starts(
         problem,
@@ -236,7 +252,8 @@ def synthesize(
     ev = problem.evaluate(x)
     Q = R = None
     if isinstance(problem, MBCProblem):
-        what = "MBC with integral action" if problem.integral is not None else "MBC"
+        what = "MBC" + (" with integral action" if problem.integral is not None else "")
+        what += " with the third condition" if problem.third is not None else ""
         spec = problem.spec(
             x, f"synthesized {what} (seed {seed}, start {idx}, J = {ev.terms.J:.4f}, {cfg.friction_mode})"
         )
@@ -303,7 +320,10 @@ def resolve_outputs(out: str | Path, yaml_out: str | Path | None, overwrite: boo
 
 
 def _mbc_names(result: SynthesisResult) -> tuple[str, ...]:
-    return MBC_GAIN_NAMES + (("k_ih", "k_ik") if result.spec.integral is not None else ())
+    extra = (("k_ih", "k_ik") if result.spec.integral is not None else ()) + (
+        ("k_nu_knee", "k_nu_hip") if result.spec.third_condition is not None else ()
+    )
+    return MBC_GAIN_NAMES + extra
 
 
 def write_result(
