@@ -28,6 +28,15 @@ ROBUST_SET :=
 else
 ROBUST_SET := --set map.grid.knee_points=7 --set map.grid.hip_points=17 --set map.draws=50
 endif
+# The savable map (orthosis savable, trajectory optimisation per start): coarse by default (a 7 x 9 grid
+# over the same ranges), SAVABLE=fine for the 13 x 33 grid of configs/paper/savable.yaml (see
+# docs/savable.md for its wall time).
+SAVABLE ?= coarse
+ifeq ($(SAVABLE),fine)
+SAVABLE_SET :=
+else
+SAVABLE_SET := --set grid.knee_points=7 --set grid.hip_points=9
+endif
 PAPER_MODEL := configs/paper/model.yaml
 # the controllers compared on the shipped model: the paper's, pole placement's and the designs
 COMPARED := paper_mbc paper_lqr synth_mbc synth_lqr design_mbc design_lqr
@@ -150,6 +159,14 @@ reproduce: $(STAMP)
 	    --set selection=lowest-J-stable-feasible --set sampling_budget=$(NOFOOT_BUDGET) \
 	    --out $(OUT)/nofoot_synth_$$t.h5 --overwrite --json > $(OUT)/nofoot_synth_$$t.json 2> $(OUT)/nofoot_synth_$$t.err; \
 	  echo $$? > $(OUT)/nofoot_synth_$$t.rc; \
+	done
+	# beyond the paper: the ceiling, which starts some torque history within the limit stands up, and
+	# every compared controller's viability map on the same grid (its fraction of the possible)
+	$(ORTHOSIS) savable --model $(PAPER_MODEL) --config configs/paper/savable.yaml $(SAVABLE_SET) \
+	  --out $(OUT)/savable.h5 --plot $(OUT)/savable.png --overwrite --json > $(OUT)/savable.json
+	for c in $(COMPARED); do \
+	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml \
+	    $(SAVABLE_SET) --out $(OUT)/sav_cmp_$$c.h5 --overwrite --json > $(OUT)/sav_cmp_$$c.json || exit 1; \
 	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \

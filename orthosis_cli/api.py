@@ -82,6 +82,11 @@ KINDS: dict[str, Kind] = {
         "orthosis_cli.sim.robustness_store:read",
         "RobustnessArtefact",
     ),
+    artefacts.SAVABLE_KIND: Kind(
+        "savable map: which starts some torque history within the actuator limits stands up",
+        "orthosis_cli.savable.store:read_savable",
+        "SavableMap",
+    ),
     artefacts.RIG_RUN_KIND: Kind("run of the virtual rig", "orthosis_cli.rig.recorder:read_run", "RigRun"),
     artefacts.DATASET_KIND: Kind(
         "identification dataset (ankle-load, shank-release or thigh-torso-excitation)",

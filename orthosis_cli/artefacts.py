@@ -47,6 +47,7 @@ DESIGN_KIND = "orthosis/design"
 TRAJECTORY_KIND = "orthosis/trajectory"
 VIABILITY_KIND = "orthosis/viability"
 ROBUSTNESS_KIND = "orthosis/robustness"
+SAVABLE_KIND = "orthosis/savable"
 RIG_RUN_KIND = "orthosis/rig-run"
 DATASET_KIND = "orthosis/dataset"
 

@@ -39,6 +39,9 @@ def one_of_each(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     _invoke([*rob, "--set", "criteria.lag.levels=2", "--set", "duration_s=0.2"])
     rig = ["run-rig", "--model", model, "--controller", mbc, "-e", "crouch-to-stand", "--out", str(d / "run.h5")]
     _invoke([*rig, "--set", "experiments.crouch_to_stand.duration_s=0.2", "--set", "truth.ideal=true"])
+    sav = ["savable", "--model", model, "--out", str(d / "sav.h5"), "--workers", "1", "--set", "grid.knee_points=1"]
+    sav += ["--set", "grid.hip_points=1", "--set", "grid.knee_deg=[-5.0,-5.0]", "--set", "grid.hip_deg=[10.0,10.0]"]
+    _invoke([*sav, "--set", "duration_s=1.0", "--set", "collocation.intervals=12"])
     ident = ["identify-ankle", "--data", str(ROOT / "datasets" / "ankle_load.h5")]
     _invoke([*ident, "--config", str(ROOT / "configs" / "identify" / "ankle.yaml"), "--out", str(d / "ankle.h5")])
     return {
@@ -53,6 +56,7 @@ def one_of_each(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         artefacts.TRAJECTORY_KIND: d / "traj.h5",
         artefacts.VIABILITY_KIND: d / "map.h5",
         artefacts.RIG_RUN_KIND: d / "run.h5",
+        artefacts.SAVABLE_KIND: d / "sav.h5",
         artefacts.DATASET_KIND: ROOT / "datasets" / "shank_release.h5",
     }
 

@@ -21,6 +21,7 @@ from orthosis_cli.cli import (
     rig_serve,
     robustness,
     run_rig,
+    savable,
     simulate,
     synthesize,
     viability,
@@ -65,6 +66,7 @@ app.command("viability")(viability.main)
 app.command("merge")(merge.main)
 app.command("synthesize")(synthesize.main)
 app.command("robustness")(robustness.main)
+app.command("savable")(savable.main)
 app.command("report")(report.main)
 app.command("noise-sweep")(noise_sweep.main)
 app.command("examples")(examples.main)

@@ -11,14 +11,16 @@ from orthosis_cli.cli.options import DebugOpt, JsonOpt, OutOpt, OverwriteOpt, Pl
 
 
 def main(
-    shards: Annotated[list[Path], typer.Argument(help="Shard files written by viability --shard K/N.")],
+    shards: Annotated[
+        list[Path], typer.Argument(help="Shard files written by viability, robustness or savable --shard K/N.")
+    ],
     out: OutOpt,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
     plot: PlotOpt = None,
     debug: DebugOpt = False,
 ) -> None:
-    """Merge shards of one viability map; refuses shards of different grids, configs, models or controllers."""
+    """Merge the shards of one viability map, robustness run or savable map; refuses shards of different runs."""
     with cli_errors(debug):
         from orthosis_cli.jobs import merge
 

@@ -1,4 +1,4 @@
-"""``orthosis merge``: combine viability shards (``--shard K/N``) into one map."""
+"""``orthosis merge``: combine viability, robustness or savable shards (``--shard K/N``) into one file."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from orthosis_cli.sim import viability_store as vs
 
 
 def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: bool = False) -> JobResult:
-    """Merge the shards of one viability map (or robustness run); refuses shards of different runs.
+    """Merge the shards of one viability map (or robustness run, or savable map); refuses shards of different runs.
 
     Parameters
     ----------
@@ -31,6 +31,10 @@ def run(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: 
         from orthosis_cli.jobs import robustness
 
         return robustness.merge(shards, out, plot, overwrite)
+    if shards and artefacts.artefact_kind(Path(shards[0])) == artefacts.SAVABLE_KIND:
+        from orthosis_cli.jobs import savable
+
+        return savable.merge(shards, out, plot, overwrite)
     prov = artefacts.Provenance.for_inputs(artefacts.VIABILITY_KIND, list(shards))
     res = vs.merge(shards, out, prov, overwrite)
     if plot is not None:

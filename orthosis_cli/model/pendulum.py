@@ -37,7 +37,10 @@ class Geometry(NamedTuple):
 
 
 def as_array(x: ArrayLike) -> Array:
-    """Float array; complex input is kept so that complex-step derivatives work.
+    """Float array; complex and object input are kept.
+
+    Complex input keeps complex-step derivatives working; object arrays of CasADi symbols let
+    ``savable``'s collocation build its constraints from these same equations.
 
     Parameters
     ----------
@@ -45,7 +48,7 @@ def as_array(x: ArrayLike) -> Array:
         Anything :func:`numpy.asarray` accepts.
     """
     a = np.asarray(x)
-    return a if np.iscomplexobj(a) else a.astype(float, copy=False)
+    return a if np.iscomplexobj(a) or a.dtype == object else a.astype(float, copy=False)
 
 
 def _split(q: ArrayLike) -> tuple[Array, Array, Array]:

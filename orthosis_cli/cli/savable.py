@@ -1,0 +1,64 @@
+"""``orthosis savable``: the starts some torque history within the actuator limits stands up (the ceiling)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+from orthosis_cli.cli.options import (
+    ConfigOpt,
+    DaskOpt,
+    DebugOpt,
+    JsonOpt,
+    ModelOpt,
+    ModelSetOpt,
+    OutOpt,
+    OverwriteOpt,
+    PlotOpt,
+    SetOpt,
+    WorkersOpt,
+    cli_errors,
+    finish,
+    overrides,
+    progress,
+)
+from orthosis_cli.cli.progress import ProgressBar
+
+
+def main(
+    model: ModelOpt,
+    out: OutOpt,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    model_set: ModelSetOpt = None,
+    overwrite: OverwriteOpt = False,
+    workers: WorkersOpt = None,
+    dask: DaskOpt = None,
+    shard: Annotated[
+        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+    ] = None,
+    json_: JsonOpt = False,
+    plot: PlotOpt = None,
+    debug: DebugOpt = False,
+) -> None:
+    """Trajectory optimisation of every balanced start of a grid: which could any controller stand up?"""
+    with cli_errors(debug):
+        from orthosis_cli.jobs import savable
+
+        with ProgressBar("chunks") as bar:
+            res = savable.run(
+                model,
+                out,
+                config,
+                overrides(set_),
+                overrides(model_set),
+                workers=workers,
+                dask=dask,
+                shard=shard,
+                plot=plot,
+                overwrite=overwrite,
+                notify=progress,
+                progress=bar.update,
+            )
+        finish(res, json_)

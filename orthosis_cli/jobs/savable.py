@@ -1,0 +1,129 @@
+"""``orthosis savable``: which crouched starts some torque history within the actuator limits can stand up."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from orthosis_cli import artefacts, plots
+from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.model.io import load_model
+from orthosis_cli.parallel import make_executor
+from orthosis_cli.savable import store
+from orthosis_cli.savable.config import SavableConfig
+from orthosis_cli.sim.viability_store import parse_shard
+
+
+def fraction_lines(fractions: dict[str, float]) -> list[str]:
+    """``   savable   27.0 %`` for each outcome.
+
+    Parameters
+    ----------
+    fractions : dict
+        Share of the cells by outcome name.
+    """
+    return [f"{k:>20} {100 * v:6.1f} %" for k, v in fractions.items()]
+
+
+def run(
+    model: Path,
+    out: Path,
+    config: Path | None = None,
+    sets: Sequence[str] = (),
+    model_sets: Sequence[str] = (),
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    shard: str | None = None,
+    plot: Path | None = None,
+    overwrite: bool = False,
+    notify: Notify = quiet,
+    progress: Callable[[int, int], None] | None = None,
+) -> JobResult:
+    """Solve the savable problem of every balanced start of the grid, replay each optimum, write the map.
+
+    Parameters
+    ----------
+    model : Path
+        The model artefact.
+    out : Path
+        The map to write.
+    config : Path, optional
+        The savable config (grid, horizon, plant, thresholds, transcription, solver, replay).
+    sets, model_sets : sequence of str
+        ``--set`` overrides of the config and ``--model-set`` overrides of the model.
+    workers, dask : optional
+        Local worker processes, or a Dask scheduler's address.
+    shard : str, optional
+        ``K/N``: compute only that slice of the chunks (combine the slices with ``orthosis merge``).
+    plot : Path, optional
+        Also draw the map.
+    overwrite : bool
+        Replace existing outputs.
+    notify : callable
+        Progress lines (stderr).
+    progress : callable, optional
+        ``progress(done, total)`` over chunks.
+    """
+    cfg = load(SavableConfig, config, sets)
+    sh = parse_shard(shard)
+    m = load_model(model, model_sets)
+    prov = artefacts.Provenance.for_inputs(
+        artefacts.SAVABLE_KIND, [model, config], dump_yaml(cfg), model_overrides=list(model_sets)
+    )
+    artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
+    store.grid_starts(m, cfg)  # a grid without a balanced start is refused before any work
+    if plot is not None:
+        plots.require()
+    kw: dict[str, Any] = {"progress": progress} if progress is not None else {}
+    with make_executor(workers, dask) as ex:
+        notify(f"savable: {cfg.grid.knee_points} x {cfg.grid.hip_points} cells on {ex.description}")
+        res = store.run(m, cfg, out, prov, executor=ex, shard=sh, overwrite=overwrite, **kw)
+    notes = []
+    if plot is not None:
+        if sh == (1, 1):
+            from orthosis_cli.plots.savable import savable_figure
+
+            savable_figure(store.read_savable(out), plot)
+        else:
+            notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")
+    spc = res.seconds_per_cell
+    summary = {
+        "out": str(out),
+        "shard": f"{sh[0]}/{sh[1]}",
+        "fractions": res.fractions,
+        "solver_seconds_per_cell": None if math.isnan(spc) else spc,
+    }
+    lines = [*fraction_lines(res.fractions)]
+    if not math.isnan(spc):
+        lines.append(f"IPOPT {spc:.2f} s a cell (every start tried)")
+    lines.append(f"wrote {out}")
+    return JobResult(summary=summary, lines=lines, notes=notes)
+
+
+def merge(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite: bool = False) -> JobResult:
+    """Merge the shards of one savable map.
+
+    Parameters
+    ----------
+    shards : sequence of Path
+        Shard files written by ``savable --shard K/N``.
+    out : Path
+        The merged map.
+    plot : Path, optional
+        Also draw the merged map.
+    overwrite : bool
+        Replace existing outputs.
+    """
+    prov = artefacts.Provenance.for_inputs(artefacts.SAVABLE_KIND, list(shards))
+    res = store.merge(shards, out, prov, overwrite)
+    if plot is not None:
+        from orthosis_cli.plots.savable import savable_figure
+
+        savable_figure(store.read_savable(out), plot)
+    return JobResult(
+        summary={"out": str(out), "fractions": res.fractions}, lines=[*fraction_lines(res.fractions), f"wrote {out}"]
+    )

@@ -1,0 +1,116 @@
+"""The check of a savable solution: its torques re-run on the compiled plant at a fine step.
+
+Each collocation interval is re-run open-loop from the collocation's own state at its start, with the
+linear torque held at each step's midpoint, by the RK4 of the compiled kernel at ``replay.dt_s``
+(the integrator ``viability`` uses).  A solution passes when, at every fine step, the knee stays
+below the hyperextension threshold and the ZMP in the support region (within the stated
+tolerances), each interval ends where the collocation says it does (``replay.defect_deg``), and the
+final state is in the settling band.
+
+Why interval by interval, and not one open-loop run over the whole horizon: the upright pendulum
+is unstable, so a whole-horizon open-loop replay amplifies the 1e-9 differences between two
+correct integrators by :math:`e^{\\lambda T}` and leaves any tolerance within a second or two,
+whatever the collocation's quality.  That time is still measured and stored
+(``open_loop_divergence_s``), so the claim can be checked on any map.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant
+from orthosis_cli.savable.config import SavableConfig
+from orthosis_cli.savable.transcription import Q0, Solution
+from orthosis_cli.sim import kernel
+
+Array = NDArray[Any]
+
+_ZMP = 6  # column of eval_held's output
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """The replay's worst figures, against the config's tolerances."""
+
+    passed: bool
+    max_defect_deg: float  # interval ends' joint angles vs the collocation's, deg
+    max_speed_defect_deg_s: float  # the same for the joint speeds, deg/s
+    max_knee_deg: float  # the largest knee angle (positive: extension)
+    zmp_min_m: float
+    zmp_max_m: float
+    final_error_deg: float  # the largest joint's distance from upright at the end
+    open_loop_divergence_s: float  # when one whole-horizon open-loop run leaves defect_deg (inf: never)
+
+
+def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
+    """Re-run ``sol`` interval by interval on the compiled plant and check it.
+
+    Parameters
+    ----------
+    model : Model
+        The model the solution was computed for.
+    cfg : SavableConfig
+        Plant options, thresholds and the replay's step and tolerances.
+    sol : Solution
+        The collocation's solution (boundary states and torques).
+    """
+    p = kernel.pack_plant(Plant(model, cfg.plant))
+    P = np.repeat(p[None, :], 2, axis=0)
+    steps = cfg.replay_steps
+    lengths = np.diff(sol.t)
+    lim = math.radians(cfg.replay.defect_deg)  # the open-loop run's angles
+    # row 0 restarts from the collocation's state at each interval; row 1 runs open-loop throughout
+    open_loop = sol.x[0].copy()
+    diverged = math.inf
+    knee = float(sol.x[:, 1].max())
+    zmin, zmax = math.inf, -math.inf
+    defect, speed_defect = 0.0, 0.0
+    for k, (m, h) in enumerate(zip(steps, lengths, strict=True)):
+        X = np.vstack([sol.x[k], open_loop])
+        dt = float(h) / int(m)
+        for i in range(int(m)):
+            s = (i + 0.5) / m
+            u = (1.0 - s) * sol.u[k] + s * sol.u[k + 1]
+            U = np.vstack([u, u])
+            z = float(kernel.eval_held(X[:1], P[:1], U[:1])[0, _ZMP])
+            zmin, zmax = min(zmin, z), max(zmax, z)
+            X = kernel.step_held(X, P, U, dt)
+            knee = max(knee, float(X[0, 1]))
+        err = np.degrees(np.abs(X[0] - sol.x[k + 1]))
+        defect = max(defect, float(err[:3].max()))
+        speed_defect = max(speed_defect, float(err[3:].max()))
+        open_loop = X[1]
+        if math.isinf(diverged) and not (
+            np.all(np.isfinite(open_loop)) and np.abs(open_loop[:3] - sol.x[k + 1, :3]).max() <= lim
+        ):
+            diverged = float(sol.t[k + 1])
+    z_end = float(kernel.eval_held(sol.x[-1:], p[None, :], sol.u[-1:])[0, _ZMP])
+    zmin, zmax = min(zmin, z_end), max(zmax, z_end)
+    final = float(np.degrees(np.abs(sol.x[-1, :3] - Q0)).max())
+    a = model.params.assumptions
+    th = cfg.thresholds
+    tol = cfg.replay
+    ok = (
+        math.degrees(knee) < th.hyperextension_deg + tol.angle_tol_deg
+        and zmin >= a.support_heel_m - tol.zmp_tol_m
+        and zmax <= a.support_toe_m + tol.zmp_tol_m
+        and defect <= tol.defect_deg
+        and speed_defect <= tol.speed_defect_deg_s
+        and final <= th.settle_band_deg + tol.angle_tol_deg
+    )
+    return ReplayResult(
+        passed=bool(ok),
+        max_defect_deg=defect,
+        max_speed_defect_deg_s=speed_defect,
+        max_knee_deg=math.degrees(knee),
+        zmp_min_m=zmin,
+        zmp_max_m=zmax,
+        final_error_deg=final,
+        open_loop_divergence_s=diverged,
+    )

@@ -1,0 +1,199 @@
+"""``orthosis savable``: the collocation's dynamics, its verdicts, the replay check and the command."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from orthosis_cli.cli.app import app
+from orthosis_cli.config import from_mapping
+from orthosis_cli.control.controllers import make_controller, read_spec
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant
+from orthosis_cli.savable.cells import INFEASIBLE_CODE, SAVABLE, UNDECIDED, UNVERIFIED, solve_cell
+from orthosis_cli.savable.config import SavableConfig
+from orthosis_cli.savable.replay import replay
+from orthosis_cli.savable.store import read_savable
+from orthosis_cli.savable.transcription import Transcription, dynamics_function
+from orthosis_cli.sim import viability as vb
+from orthosis_cli.sim.viability import initial_states
+
+runner = CliRunner()
+
+
+def _cfg(**kw: object) -> SavableConfig:
+    return from_mapping(SavableConfig, kw)
+
+
+def test_the_collocation_dynamics_are_plant_accel_and_model_zmp(model: Model) -> None:
+    plant = Plant(model)
+    F = dynamics_function(model, plant)
+    rng = np.random.default_rng(3)
+    a = model.params.assumptions
+    for _ in range(20):
+        x = np.concatenate([[math.pi / 2], [0.0, 0.0], np.zeros(3)]) + rng.normal(0, [0.2, 0.4, 0.4, 1, 1, 1])
+        u = rng.normal(0, 8, 2)
+        xdot, path = (np.asarray(v, dtype=float).ravel() for v in F(x, u, 0.0, 0.0))
+        qdd = plant.accel(x[:3], x[3:], u)
+        np.testing.assert_allclose(xdot[3:], qdd, rtol=1e-12, atol=1e-10)
+        zmp = float(model.zmp(x[:3], x[3:], qdd))
+        fy = path[3]
+        # the path rows are the ZMP's inequalities multiplied out by the vertical reaction
+        assert path[1] == pytest.approx((zmp - a.support_heel_m) * fy, rel=1e-9, abs=1e-9)
+        assert path[2] == pytest.approx((zmp - a.support_toe_m) * fy, rel=1e-9, abs=1e-9)
+        assert path[0] == x[1]
+
+
+def test_the_mesh_starts_at_the_first_interval_and_fills_the_horizon() -> None:
+    t = _cfg().mesh
+    h = np.diff(t)
+    assert t[0] == 0.0 and t[-1] == pytest.approx(5.0)
+    assert h[0] == pytest.approx(0.005, rel=1e-6)
+    assert np.all(np.diff(h) > 0)
+    assert np.allclose(np.diff(_cfg(collocation={"first_interval_s": None, "intervals": 10}).mesh), 0.5)
+
+
+@pytest.mark.parametrize(
+    ("sets", "key"),
+    [
+        ({"duration_s": 0.0}, "duration_s"),
+        ({"duration_s": -1.0}, "duration_s"),
+        ({"torque_limit_nm": 0.0}, "torque_limit_nm"),
+        ({"thresholds": {"settle_band_deg": 1e-5}}, "settle_band_deg"),
+        ({"collocation": {"first_interval_s": 0.2}}, "first_interval_s"),
+    ],
+)
+def test_bad_savable_configs_are_refused_naming_the_key(sets: dict, key: str) -> None:
+    with pytest.raises(ValueError, match=key):
+        _cfg(**sets)
+
+
+def _invoke(*args: str) -> object:
+    return runner.invoke(app, list(args))
+
+
+def test_bad_input_is_one_line_and_exit_2_before_any_work(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "s.h5"
+    base = ["savable", "--model", str(paper_dir / "model.yaml"), "--out", str(out), "--workers", "1"]
+    cases = {
+        "duration_s": ["--set", "duration_s=0"],
+        "torque_limit_nm": ["--set", "torque_limit_nm=-1"],
+        "settle_band_deg": ["--set", "thresholds.settle_band_deg=0.00001"],
+        "balanced": ["--set", "grid.knee_deg=[-89.0,-88.0]", "--set", "grid.hip_deg=[-89.0,-88.0]"],
+    }
+    for key, extra in cases.items():
+        r = _invoke(*base, *extra)
+        assert r.exit_code == 2, (key, r.output)
+        lines = [ln for ln in r.output.splitlines() if ln.strip()]
+        assert len(lines) == 1 and key in lines[0], (key, r.output)
+        assert not out.exists()
+
+
+def test_an_upright_start_is_savable_with_an_optimum_the_replay_confirms(model: Model) -> None:
+    cfg = _cfg()
+    tr = Transcription(model, cfg)
+    x0 = initial_states(model, np.array([-5.0]), np.array([10.0]))[0]
+    code, sol, rep, _, _ = solve_cell(tr, x0, None)
+    assert code == SAVABLE
+    assert rep.passed and rep.max_defect_deg <= cfg.replay.defect_deg
+    assert np.abs(sol.u).max() <= cfg.torque_limit_nm + 1e-6
+    assert np.degrees(np.abs(sol.x[-1, :3] - [math.pi / 2, 0, 0])).max() <= 2.0
+    # the replay fails a solution whose torques were tampered with
+    bad = type(sol)(**{**sol.__dict__, "u": sol.u + 3.0})
+    assert not replay(model, cfg, bad).passed
+
+
+def test_a_start_beyond_the_torque_limit_is_not_savable(model: Model) -> None:
+    # a deep crouch with the limit at 2 Nm: nothing can hold the knee, let alone stand up
+    cfg = _cfg(torque_limit_nm=2.0)
+    tr = Transcription(model, cfg)
+    x0 = initial_states(model, np.array([-25.0]), np.array([40.0]))[0]
+    code, *_ = solve_cell(tr, x0, None)
+    assert code in (INFEASIBLE_CODE, UNDECIDED)
+
+
+def _saved_by(model: Model, spec_path: object, vcfg: vb.ViabilityConfig, K: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """Cells the controller stands up: viable, settled within the horizon, peak torque within the limit."""
+    spec = spec_path if not isinstance(spec_path, Path) else read_spec(spec_path)
+    res = vb.compute_cells(model, make_controller(spec, model), vcfg, K, H)
+    return (res["outcome"] == vb.VIABLE) & np.isfinite(res["settling_time_s"]) & (res["peak_torque_nm"] <= 17.2)
+
+
+@pytest.mark.slow
+def test_every_start_a_controller_stands_up_within_the_limit_is_savable_or_undecided(
+    model: Model, paper_dir: Path
+) -> None:
+    from dataclasses import replace
+
+    from orthosis_cli.design.cmaes import CMAConfig
+    from orthosis_cli.design.viability import DesignConfig, ParetoConfig, StartConfig, design
+
+    knee, hip = np.meshgrid([-20.0, -12.5, -5.0], [0.0, 20.0, 40.0], indexing="ij")
+    K, H = knee.ravel(), hip.ravel()
+    vcfg = vb.ViabilityConfig(
+        grid=vb.GridConfig(knee_deg=(-20.0, -5.0), hip_deg=(0.0, 40.0), knee_points=3, hip_points=3)
+    )
+    dcfg = DesignConfig(
+        grid=vcfg.grid,
+        cma=CMAConfig(popsize=6, max_generations=3, restarts=0),
+        pareto=ParetoConfig(enabled=False),
+        held_out=replace(DesignConfig().held_out, enabled=False),
+        start=StartConfig(kind="controller", controller="mbc.yaml"),
+    )
+    designed = design(model, "mbc", dcfg, seed=0, start=read_spec(paper_dir / "mbc.yaml")).spec
+    saved = {
+        "paper MBC": _saved_by(model, paper_dir / "mbc.yaml", vcfg, K, H),
+        "paper LQR": _saved_by(model, paper_dir / "lqr.yaml", vcfg, K, H),
+        "designed MBC": _saved_by(model, designed, vcfg, K, H),
+    }
+    union = np.logical_or.reduce(list(saved.values()))
+    assert union.sum() >= 2, "the grid must hold starts some controller stands up"
+    cfg = _cfg()
+    tr = Transcription(model, cfg)
+    X0 = initial_states(model, K, H)
+    verdicts = {}
+    for i in np.nonzero(union)[0]:
+        verdicts[(K[i], H[i])] = solve_cell(tr, X0[i], None)[0]
+    wrong = {c: v for c, v in verdicts.items() if v == INFEASIBLE_CODE}
+    assert not wrong, f"starts a controller stands up called infeasible: {wrong} ({saved})"
+    assert any(v == SAVABLE for v in verdicts.values())
+    assert all(v in (SAVABLE, UNDECIDED, UNVERIFIED) for v in verdicts.values())
+
+
+def test_two_shards_merge_into_the_map_of_one_run(paper_dir: Path, tmp_path: Path) -> None:
+    grid = ["--set", "grid.knee_points=2", "--set", "grid.hip_points=1", "--set", "grid.knee_deg=[-10.0,-5.0]"]
+    grid += ["--set", "grid.hip_deg=[10.0,10.0]", "--set", "chunk_cells=1"]
+    base = ["savable", "--model", str(paper_dir / "model.yaml"), "--config", str(paper_dir / "savable.yaml"), *grid]
+    one = tmp_path / "one.h5"
+    r = _invoke(*base, "--out", str(one), "--workers", "2", "--json")
+    assert r.exit_code == 0, r.output
+    shards = []
+    for k in (1, 2):
+        p = tmp_path / f"s{k}.h5"
+        r = _invoke(*base, "--out", str(p), "--workers", "1", "--shard", f"{k}/2")
+        assert r.exit_code == 0, r.output
+        shards.append(p)
+    assert (read_savable(shards[0]).outcome == -1).sum() == 1  # the other shard's cell
+    merged = tmp_path / "merged.h5"
+    r = _invoke("merge", *map(str, shards), "--out", str(merged), "--json")
+    assert r.exit_code == 0, r.output
+    a, b = read_savable(one), read_savable(merged)
+    np.testing.assert_array_equal(a.outcome, b.outcome)
+    np.testing.assert_allclose(a.maps["effort_nm2s"], b.maps["effort_nm2s"], rtol=1e-9, equal_nan=True)
+    np.testing.assert_allclose(a.u, b.u, rtol=1e-9, equal_nan=True)
+    assert a.fractions == b.fractions and b.complete
+    with h5py.File(merged) as fh:
+        assert json.loads(fh["outcome"].attrs["names"])[0] == "savable"
+        assert fh.attrs["kind"] == "orthosis/savable"
+    # a shard of another grid is refused by name
+    other = tmp_path / "other.h5"
+    r = _invoke(*base, "--set", "grid.hip_deg=[12.0,12.0]", "--out", str(other), "--workers", "1", "--shard", "2/2")
+    assert r.exit_code == 0, r.output
+    r = _invoke("merge", str(shards[0]), str(other), "--out", str(tmp_path / "bad.h5"))
+    assert r.exit_code == 2 and "different map" in r.output
