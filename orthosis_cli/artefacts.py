@@ -30,7 +30,7 @@ from typing import Any
 import yaml
 
 from orthosis_cli._version import __version__
-from orthosis_cli.config import read_yaml
+from orthosis_cli.config import parse_yaml, read_yaml
 from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
 from orthosis_cli.resources import resolve
 
@@ -405,7 +405,7 @@ def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> 
         if dataset not in fh:
             raise ArtefactError(f"{p}: {fh.attrs['kind']} artefact has no /{dataset} dataset")
         raw = fh[dataset][()]
-    data = yaml.safe_load(raw.decode() if isinstance(raw, bytes) else str(raw))
+    data = parse_yaml(raw.decode() if isinstance(raw, bytes) else str(raw))
     if not isinstance(data, dict):
         raise ArtefactError(f"{p}: /{dataset} does not hold a YAML mapping")
     return {k: v for k, v in data.items() if k not in ("kind", "schema_version", "provenance")}

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -26,6 +27,61 @@ from orthosis_cli.errors import ConfigError, InputNotFoundError
 from orthosis_cli.resources import resolve
 
 T = TypeVar("T")
+
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+# YAML 1.2's core-schema float, which PyYAML (YAML 1.1) lacks: 1e-3, 1E-3 and -2e+1 need no dot,
+# .5 and 5. are numbers; plus the bare inf and nan people type in --set.  Bounded at both ends so
+# that strings such as "1e-3abc" stay strings.
+_FLOAT_12 = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*\.[0-9_]*|\.[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+    |[-+]?\.?(?:inf|Inf|INF)
+    |\.?(?:nan|NaN|NAN))$""",
+    re.X,
+)
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2's float rule (the rest of its schema is unchanged)."""
+
+    def construct_yaml_float(self, node: yaml.Node) -> float:
+        """A float from any spelling :data:`_FLOAT_12` accepts (``inf`` and ``nan`` without the dot too).
+
+        Parameters
+        ----------
+        node : yaml.Node
+            The scalar node.
+        """
+        text = str(self.construct_scalar(node)).replace("_", "").lower()  # type: ignore[arg-type]
+        bare = text.lstrip("+-").lstrip(".")
+        if bare == "inf":
+            return -math.inf if text.startswith("-") else math.inf
+        if bare == "nan":
+            return math.nan
+        return float(text)
+
+
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != _FLOAT_TAG]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(_FLOAT_TAG, _FLOAT_12, list("-+0123456789.iInN"))
+_Loader.add_constructor(_FLOAT_TAG, _Loader.construct_yaml_float)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text the way every reader of this tool does: safe, with YAML 1.2's numbers.
+
+    ``1e-3``, ``1E-3``, ``.5`` and ``-2e+1`` are numbers (YAML 1.1, and so plain PyYAML,
+    reads the first two as strings); ``inf`` and ``nan`` are floats, refused later by any
+    field that must be finite.
+
+    Parameters
+    ----------
+    text : str
+        The YAML document.
+    """
+    return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass: as safe as yaml.safe_load
 
 
 class FieldError(ValueError):
@@ -128,7 +184,7 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
@@ -153,7 +209,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(f"--set {text!r}: expected dotted.key=value")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = parse_yaml(raw) if raw.strip() else None
     except yaml.YAMLError:
         raise ConfigError(f"--set {text!r}: value is not valid YAML") from None
     return key, value
@@ -262,6 +318,8 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
             raise ConfigError(f"{where}: expected a finite number, got {value!r}")
         return float(value)
     if tp is int:
+        if isinstance(value, float) and value.is_integer():  # 2e3 is how people write 2000
+            value = int(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {_show(value)}")
         return value

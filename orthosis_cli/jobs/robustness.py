@@ -337,13 +337,11 @@ def merge(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite
     overwrite : bool
         Replace existing outputs.
     """
-    import yaml
-
-    from orthosis_cli.config import from_mapping
+    from orthosis_cli.config import from_mapping, parse_yaml
 
     parts = [store.read_shard(Path(p)) for p in shards]
     attrs, raw = store.combine_shards(parts)
-    cfg = from_mapping(rb.RobustnessConfig, yaml.safe_load(str(attrs.get("config", ""))) or {}, str(shards[0]))
+    cfg = from_mapping(rb.RobustnessConfig, parse_yaml(str(attrs.get("config", ""))) or {}, str(shards[0]))
     tasks, layout = store.read_task_meta(parts[0].path)
     index = np.arange(raw.shape[0])
     done = np.ones(int(attrs["n_chunks"]), dtype=bool)
