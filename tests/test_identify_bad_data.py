@@ -212,8 +212,9 @@ def test_ankle_fit_condition_limit_is_checked(tmp_path: Path) -> None:
 def test_an_estimate_the_data_hardly_determine_is_warned_about(tmp_path: Path) -> None:
     src = DATA / "shank_release.h5"
     base = ["identify-shank", "--data", str(src), "--ankle", str(ANKLE_YAML)]
-    # without the shipped config m1 x1 is estimated, and release data barely see it
-    free = runner.invoke(app, [*base, "--out", str(tmp_path / "free.h5")])
+    # without the shipped config m1 x1 is estimated, and release data barely see it (here, without the
+    # trim after the cut, it comes out positive; with it, negative and refused: test_safe_defaults.py)
+    free = runner.invoke(app, [*base, "--set", "trim_after_release_s=0", "--out", str(tmp_path / "free.h5")])
     assert free.exit_code == 0, free.output
     assert "warning: mass_moment_kg_m" in free.stderr and "hardly determined" in free.stderr
     shipped = Path(__file__).resolve().parent.parent / "configs" / "identify" / "shank.yaml"

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from orthosis_cli.config import load
+from orthosis_cli.errors import DataError
 from orthosis_cli.identify import ankle, shank, thigh_torso
 from orthosis_cli.identify.data import AnkleData, ThighTorsoData, read_ankle, read_shank, read_thigh_torso
 from orthosis_cli.model import Model
@@ -144,9 +145,11 @@ def test_shank_mass_moment_held_from_config_is_reported_as_such(shank_result: sh
 def test_shank_mass_moment_is_not_identifiable_from_release_data(ankle_result: ankle.AnkleResult, model: Model) -> None:
     """Estimated freely (Eq. 9 as printed), m1 x1 = 0.004 kg m is swamped: its gravity torque is < 2 mNm."""
     cfg = dataclasses.replace(load(shank.ShankIdentConfig, CFG / "shank.yaml"), mass_moment_kg_m=None)
-    res = shank.identify(read_shank(DATA / "shank_release.h5"), ankle_result.params, cfg)
+    with pytest.raises(DataError, match=r"m1 x1 estimated at (\S+) kg m, unphysical") as exc:
+        shank.identify(read_shank(DATA / "shank_release.h5"), ankle_result.params, cfg)
+    estimate = float(str(exc.value).split("estimated at ")[1].split()[0])
     truth = rid.truth_shank(model, TRUTH).mass_moment_kg_m
-    assert abs(res.params.mass_moment_kg_m - truth) > 10 * truth
+    assert estimate < 0 and abs(estimate - truth) > 10 * truth
 
 
 def test_trimming_the_release_disturbance_matters_for_the_damping(

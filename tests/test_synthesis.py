@@ -38,7 +38,8 @@ SMALL_LQR = {"starts": 2, "lqr": {"maxiter": 5}}
 
 
 def small(extra: dict[str, object], **kw: object) -> SynthesisConfig:
-    return from_mapping(SynthesisConfig, {**extra, **kw}, "<test>")
+    # these tests pin the optimiser's lowest J; the screened default is pinned in test_safe_defaults.py
+    return from_mapping(SynthesisConfig, {"selection": "lowest-J", **extra, **kw}, "<test>")
 
 
 def paper_J(paper_dir: Path, model: Model, name: str, mode: str = "viscous") -> float:
@@ -299,9 +300,10 @@ def test_cli_writes_synthesis_artefact_and_yaml_that_analyze_accepts(paper_dir: 
         app,
         [
             "synthesize", "--model", str(model_path), "--type", "mbc", "--seed", "3", "--workers", "1",
-            "--set", "starts=3", "--set", "annealing.maxiter=20", "--out", str(out), "--json",
+            "--set", "starts=3", "--set", "annealing.maxiter=20", "--set", "selection=lowest-J",
+            "--out", str(out), "--json",
         ],
-    )  # fmt: skip
+    )  # fmt: skip  (lowest-J: this pins the artefact, not the screen; none of 3 short starts passes it)
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert summary["type"] == "mbc" and summary["n_starts"] == 3 and summary["stable"]
@@ -356,7 +358,8 @@ def test_cli_lqr_writes_weights_and_yaml_to_yaml_out(paper_dir: Path, tmp_path: 
     out = tmp_path / "lqr.h5"
     yml = tmp_path / "other.yaml"
     res = _run(["--model", str(paper_dir / "model.yaml"), "--type", "lqr", "--set", "starts=1",
-                "--set", "lqr.maxiter=3", "--workers", "1", "--out", str(out), "--yaml-out", str(yml)])  # fmt: skip
+                "--set", "lqr.maxiter=3", "--set", "selection=lowest-J", "--workers", "1", "--out", str(out),
+                "--yaml-out", str(yml)])  # fmt: skip
     assert res.exit_code == 0, res.output  # type: ignore[attr-defined]
     assert yml.exists() and not (tmp_path / "lqr.yaml").exists()
     with h5py.File(out, "r") as fh:

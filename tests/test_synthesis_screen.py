@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import h5py
@@ -107,11 +108,14 @@ def test_screened_selection_without_a_passing_start_says_what_the_starts_did() -
         ({"screen": {"knee_deg": [-23.6, 0.0]}}, "screen.hip_deg: must pair with knee_deg"),
         ({"screen": {"accept": ["upright"]}}, "screen.accept: expected outcomes among viable"),
         ({"screen": {"duration_s": 0.0005}}, "screen.duration_s: must be a whole number of 1 ms steps"),
-        ({"selection": "lowest-J-screened", "screen": {"enabled": False}}, "selection: lowest-J-screened needs"),
+        (
+            {"selection": "lowest-J-screened", "screen": {"enabled": False}},
+            "selection: lowest-J-screened (the default) needs",
+        ),
     ],
 )
 def test_bad_screen_config_names_the_key(overrides: dict[str, object], message: str) -> None:
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+    with pytest.raises(ConfigError, match=re.escape(message)):
         from_mapping(SynthesisConfig, overrides, "<test>")
 
 

@@ -10,7 +10,7 @@ runs :func:`orthosis_cli.control.synthesis.synthesize` with the screen of
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from orthosis_cli.config import FieldError
 from orthosis_cli.control import synthesis as pole_placement
@@ -24,12 +24,19 @@ from orthosis_cli.sim.screen import ScreenConfig, make_screen
 class SynthesisConfig(PolePlacementConfig):
     """Everything ``orthosis synthesize`` needs besides the model, the type and the seed."""
 
+    #: the command's default keeps only a start that passes the screen: the lowest J alone often
+    #: destabilises the full plant from a crouch (docs/synthesis.md); the other rules are opt-in
+    selection: Literal["lowest-J", "lowest-J-stable-feasible", "lowest-J-screened"] = "lowest-J-screened"
     screen: ScreenConfig = ScreenConfig()
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.selection == "lowest-J-screened" and not self.screen.enabled:
-            raise FieldError("selection", "lowest-J-screened needs screen.enabled: true")
+            raise FieldError(
+                "selection",
+                "lowest-J-screened (the default) needs screen.enabled: true; "
+                "to keep an unscreened start choose selection: lowest-J or lowest-J-stable-feasible",
+            )
         if self.screen.enabled and self.screen.plant.ankle_stiffness != self.ankle_stiffness:
             raise FieldError(
                 "screen.plant.ankle_stiffness",

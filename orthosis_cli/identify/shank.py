@@ -56,7 +56,8 @@ class ShankIdentConfig:
     #: samples dropped at both ends of each fitted segment (the spline's natural end conditions)
     edge_trim_s: float = 0.01
     #: hold m1 x1 at this value (kg m, e.g. weighed and balanced separately) instead of estimating it;
-    #: null = estimate it from the releases as Eq. 9 does (poorly determined: see docs/identification.md)
+    #: null = estimate it from the releases as Eq. 9 does (poorly determined: see docs/identification.md);
+    #: an estimate <= 0 is then refused (exit 7) with this key named
     mass_moment_kg_m: float | None = None
     #: q_r - pi/2 in rad; null = search for the value that minimises the residual
     damping_threshold_rad: float | None = None
@@ -223,6 +224,14 @@ def identify(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig = ShankI
             solve(float(grid[0]))  # raises the conditioning error with its message
         thr = float(grid[int(np.argmin(rms))])
     fit = solve(thr)
+    if held is None and not fit.phi[0] > 0:
+        # the shank's centre of mass lies above the ankle: m1 x1 > 0.  Release data hardly determine
+        # it (docs/identification.md), so a sign error here is the data's limit, not the device's
+        raise DataError(
+            f"{data.source}: m1 x1 estimated at {fit.phi[0]:.3g} kg m, unphysical (must be > 0); release data "
+            "hardly determine it: hold a measured value with mass_moment_kg_m in the config "
+            "(or --set mass_moment_kg_m=VALUE; the paper's Table 4 gives 0.00415)"
+        )
     phi = fit.phi if held is None else np.concatenate([[held], fit.phi])
     se = fit.standard_errors if held is None else np.concatenate([[0.0], fit.standard_errors])
     params = physical(

@@ -149,6 +149,12 @@ def run(
             f"{'' if sc['chosen']['passed'] else ' (fails the screen)'}; "
             f"lowest J {low['J']:.4f} (start {low['start']}): {', '.join(low['outcomes'])}",
         ]
+        if not sc["chosen"]["passed"]:
+            # only an unscreened rule, which the user chose by name, can keep a start that fails
+            notes.append(
+                f"warning: the chosen gains fail the screen; kept because selection: {cfg.selection} was "
+                "chosen (selection: lowest-J-screened keeps only a start that passes)"
+            )
     summary = res.summary()
     summary["objective"] = "pole-placement"
     summary["out"] = str(out_p)
