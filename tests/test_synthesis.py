@@ -299,9 +299,24 @@ def test_cli_writes_synthesis_artefact_and_yaml_that_analyze_accepts(paper_dir: 
     res = runner.invoke(
         app,
         [
-            "synthesize", "--model", str(model_path), "--type", "mbc", "--seed", "3", "--workers", "1",
-            "--set", "starts=3", "--set", "annealing.maxiter=20", "--set", "selection=lowest-J",
-            "--out", str(out), "--json",
+            "synthesize",
+            "--model",
+            str(model_path),
+            "--type",
+            "mbc",
+            "--seed",
+            "3",
+            "--workers",
+            "1",
+            "--set",
+            "starts=3",
+            "--set",
+            "annealing.maxiter=20",
+            "--set",
+            "selection=lowest-J",
+            "--out",
+            str(out),
+            "--json",
         ],
     )  # fmt: skip  (lowest-J: this pins the artefact, not the screen; none of 3 short starts passes it)
     assert res.exit_code == 0, res.output
