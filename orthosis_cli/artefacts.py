@@ -31,7 +31,13 @@ import yaml
 
 from orthosis_cli._version import __version__
 from orthosis_cli.config import parse_yaml, read_yaml
-from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
+from orthosis_cli.errors import (
+    ArtefactError,
+    ConfigError,
+    InputNotFoundError,
+    OutputExistsError,
+    OutputNotWritableError,
+)
 from orthosis_cli.resources import resolve
 
 SCHEMA_VERSION = 1
@@ -171,7 +177,32 @@ def check_output(path: str | Path, overwrite: bool, formats: Sequence[str] = (),
         raise OutputExistsError(f"{p}: output exists (pass --overwrite to replace it)")
     if not p.parent.exists():
         raise ConfigError(f"{p}: output folder {p.parent} does not exist")
+    check_writable(p)
     return p
+
+
+def check_writable(path: str | Path) -> None:
+    """Refuse an output that could not be written, before any work is done.
+
+    The folder is probed by creating (and removing) a file in it, which catches what permission
+    bits alone do not: an immutable folder, a read-only file system, and root's exemptions.  An
+    existing file must be writable too: replacing an immutable or read-only file is refused.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output to be written (its folder must exist).
+    """
+    p = Path(path)
+    folder = p.parent
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=folder)
+    except OSError as exc:
+        raise OutputNotWritableError(f"{p}: cannot write in the folder {folder} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+    if p.exists() and not os.access(p, os.W_OK):
+        raise OutputNotWritableError(f"{p}: the existing output is read-only or immutable; cannot replace it")
 
 
 def check_outputs(
@@ -209,7 +240,10 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
         Allow replacing an existing file (checked before and again at the rename).
     """
     final = check_output(path, overwrite)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    except OSError as exc:  # the folder changed since the check
+        raise OutputNotWritableError(f"{final}: cannot write in the folder {final.parent} ({exc.strerror})") from None
     os.close(fd)
     tmp_path = Path(tmp)
     # mkstemp creates 0600; the output should get the permissions of any file the user creates

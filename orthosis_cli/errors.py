@@ -26,6 +26,10 @@ class InputNotFoundError(ConfigError, FileNotFoundError):
     """An input file (config, artefact or dataset) does not exist: exit 2, whatever its type."""
 
 
+class OutputNotWritableError(ConfigError, PermissionError):
+    """An output cannot be written (read-only or immutable folder or file): exit 2, checked before any work."""
+
+
 class ArtefactError(OrthosisError, ValueError):
     """An artefact is of the wrong kind, schema version, or is damaged."""
 

@@ -101,6 +101,11 @@ def cli_errors(debug: bool) -> Iterator[None]:
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     except (typer.Exit, typer.Abort):
         raise
+    except PermissionError as exc:  # a file the checks before the work could not foresee: still the user's
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"error: {exc.filename or ''}: permission denied ({exc.strerror})", err=True)
+        raise typer.Exit(2) from None
     except Exception as exc:  # a bug: still one line unless debugging
         if debug:
             traceback.print_exc()

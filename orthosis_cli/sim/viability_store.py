@@ -298,10 +298,7 @@ def run(
 
     out = Path(out)
     part = partial_path(out)
-    if out.exists() and not overwrite:
-        raise OutputExistsError(f"{out}: output exists (pass --overwrite to replace it)")
-    if not out.parent.exists():
-        raise ConfigError(f"{out}: output folder {out.parent} does not exist")
+    artefacts.check_output(out, overwrite)  # exists, folder, writable: before any chunk runs
     ident = RunIdentity.of(model, controller_yaml, cfg)
     if part.exists() and not resume:
         if not overwrite:
