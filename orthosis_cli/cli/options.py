@@ -7,6 +7,7 @@ import sys
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Optional
 
@@ -75,6 +76,50 @@ DaskOpt = Annotated[
     Optional[str], typer.Option("--dask", help="Address of a running Dask scheduler (tcp://host:port).")
 ]
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Also draw a figure to this PNG/PDF file.")]
+
+
+class TransportChoice(StrEnum):
+    """The shipped python-can interfaces, as ``--transport`` shorthands."""
+
+    virtual = "virtual"
+    slcan = "slcan"
+    socketcan = "socketcan"
+
+
+TransportOpt = Annotated[
+    Optional[TransportChoice],
+    typer.Option("--transport", "-t", help="A shipped interface (default: virtual, the device in this process)."),
+]
+InterfaceOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--interface",
+        metavar="NAME",
+        help="Any python-can interface instead: pcan, kvaser, vector, ixxat, gs_usb, udp_multicast... (docs/rig.md).",
+    ),
+]
+ChannelOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--channel",
+        metavar="CH",
+        help="The interface's channel: serial port or rig-serve pty (slcan), can0, PCAN_USBBUS1, 0 (kvaser)...",
+    ),
+]
+BitrateOpt = Annotated[
+    Optional[int],
+    typer.Option(
+        "--bitrate", metavar="N", min=1, help="CAN bit rate in bit/s, where the interface takes one [1000000]."
+    ),
+]
+BusOptionOpt = Annotated[
+    Optional[list[str]],
+    typer.Option(
+        "--bus-option",
+        metavar="KEY=VALUE",
+        help="A further python-can driver option, e.g. accept_virtual=true (repeatable).",
+    ),
+]
 
 #: --debug given on the top-level command applies to all
 GLOBAL = {"debug": False}

@@ -2,12 +2,32 @@
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 
-from orthosis_cli.cli.options import ConfigOpt, DebugOpt, OverwriteOpt, SetOpt, cli_errors, overrides, shipped
+from orthosis_cli.cli.options import (
+    BitrateOpt,
+    BusOptionOpt,
+    ChannelOpt,
+    ConfigOpt,
+    DebugOpt,
+    InterfaceOpt,
+    OverwriteOpt,
+    SetOpt,
+    cli_errors,
+    overrides,
+    shipped,
+)
+
+
+class ServeTransport(StrEnum):
+    """What ``rig-serve`` can stand behind without ``--interface``."""
+
+    slcan = "slcan"
+    socketcan = "socketcan"
 
 
 def main(
@@ -23,16 +43,25 @@ def main(
     set_: SetOpt = None,
     seed: Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the config).")] = None,
     transport: Annotated[
-        str, typer.Option("--transport", help="slcan (emulated adapter on a pty) | socketcan.")
-    ] = "slcan",
-    channel: Annotated[Optional[str], typer.Option("--channel", help="socketcan interface (e.g. vcan0).")] = None,
+        Optional[ServeTransport],
+        typer.Option(
+            "--transport", help="slcan: an emulated adapter on a pty (the default); socketcan: a CAN interface."
+        ),
+    ] = None,
+    interface: InterfaceOpt = None,
+    channel: ChannelOpt = None,
+    bitrate: BitrateOpt = None,
+    bus_option: BusOptionOpt = None,
     truth_out: Annotated[
         Optional[Path], typer.Option("--truth-out", help="Stream the device's ground truth to this HDF5 file.")
     ] = None,
     overwrite: OverwriteOpt = False,
     debug: DebugOpt = False,
 ) -> None:
-    """Serve the device until SIGTERM/SIGINT.  Line 1 of stdout is JSON with the pty path; then JSON events."""
+    """Serve the device until SIGTERM/SIGINT.  Line 1 of stdout is JSON with the pty path (or bus); then events.
+
+    With --interface the device sits on that python-can bus itself (e.g. a second adapter on the same wire).
+    """
     with cli_errors(debug):
         from orthosis_cli.jobs.serve import serve
 
@@ -43,8 +72,11 @@ def main(
             truth_path=truth,
             sets=overrides(set_),
             seed=seed,
-            transport=transport,
+            transport=transport.value if transport is not None else None,
+            interface=interface,
             channel=channel,
+            bitrate=bitrate,
+            bus_options=overrides(bus_option),
             truth_out=truth_out,
             overwrite=overwrite,
         )

@@ -16,7 +16,7 @@ from orthosis_cli.plots.rig import plot_dataset, plot_run
 from orthosis_cli.rig.config import load_rig_configs
 from orthosis_cli.rig.experiments import EXPERIMENTS
 from orthosis_cli.rig.run import RigRunSpec, run_rig
-from orthosis_cli.rig.transports import TRANSPORTS
+from orthosis_cli.rig.transports import bus_spec
 
 
 def summary_lines(out: Path, summary: dict[str, Any]) -> list[str]:
@@ -52,9 +52,11 @@ def run(
     out: Path,
     controller: Path | None = None,
     *,
-    transport: str = "virtual",
+    transport: str | None = None,
+    interface: str | None = None,
     channel: str | None = None,
-    bitrate: int = 1_000_000,
+    bitrate: int | None = None,
+    bus_options: Sequence[str] = (),
     config: Path | None = None,
     truth: Path | None = None,
     sets: Sequence[str] = (),
@@ -77,8 +79,16 @@ def run(
         The run (or dataset) to write.
     controller : Path, optional
         The controller (crouch-to-stand).
-    transport, channel, bitrate :
-        How the host reaches the device (virtual bus, slcan, socketcan).
+    transport : str, optional
+        The shorthand of a shipped interface: virtual (the default), slcan or socketcan.
+    interface : str, optional
+        Any python-can interface (pcan, kvaser...), instead of ``transport``.
+    channel : str, optional
+        The interface's channel (serial port, CAN interface, adapter channel).
+    bitrate : int, optional
+        Bit/s where the interface takes one (default 1 Mbit/s).
+    bus_options : sequence of str
+        ``KEY=VALUE`` driver options passed to ``can.Bus``.
     config, truth : Path, optional
         The rig config and the device's ground truth.
     sets : sequence of str
@@ -93,13 +103,17 @@ def run(
         Progress lines (stderr).
     """
     check_choice("--experiment", experiment, EXPERIMENTS)
-    check_choice("--transport", transport, TRANSPORTS)
+    bus = bus_spec(transport, interface, channel, bitrate, bus_options)
     cfg, tr = load_rig_configs(config, truth, sets, seed)
     artefacts.check_outputs(overwrite, out, plot)
     m = load_model(model)
     ctrl = load_controller(controller, m) if controller is not None else None
     spec = RigRunSpec(
-        experiment=cast(Any, experiment), transport=cast(Any, transport), channel=channel, bitrate=bitrate
+        experiment=cast(Any, experiment),
+        transport=bus.interface,
+        channel=bus.channel,
+        bitrate=bus.bitrate,
+        options=bus.options,
     )
     summary = run_rig(
         m, ctrl, spec, cfg, tr, out, overwrite=overwrite, inputs=(model, controller, config, truth), progress=notify

@@ -29,8 +29,11 @@ def serve(
     truth_path: Path | None = None,
     sets: Sequence[str] = (),
     seed: int | None = None,
-    transport: str = "slcan",
+    transport: str | None = None,
+    interface: str | None = None,
     channel: str | None = None,
+    bitrate: int | None = None,
+    bus_options: Sequence[str] = (),
     truth_out: Path | None = None,
     overwrite: bool = False,
 ) -> None:
@@ -48,10 +51,16 @@ def serve(
         ``--set`` overrides (``truth.KEY=V`` for the truth).
     seed : int, optional
         Overrides the config's seed.
-    transport : str
-        ``slcan`` (an emulated adapter on a pty) or ``socketcan``.
+    transport : str, optional
+        ``slcan`` (an emulated adapter on a pty, the default) or ``socketcan``.
+    interface : str, optional
+        Any python-can interface instead: the device opens that bus itself.
     channel : str, optional
-        The socketcan interface.
+        The socketcan interface, or the ``interface``'s channel.
+    bitrate : int, optional
+        Bit/s, for an ``interface`` that takes one.
+    bus_options : sequence of str
+        ``KEY=VALUE`` driver options for ``can.Bus``.
     truth_out : Path, optional
         Stream the device's ground truth to this HDF5 file.
     overwrite : bool
@@ -65,10 +74,14 @@ def serve(
         from orthosis_cli.rig.config import load_rig_configs
         from orthosis_cli.rig.experiments import EXPERIMENTS
         from orthosis_cli.rig.run import make_device
-        from orthosis_cli.rig.transports import open_bus
+        from orthosis_cli.rig.transports import bus_spec, open_bus
 
         check_choice("--experiment", experiment, EXPERIMENTS)
-        check_choice("--transport", transport, ("slcan", "socketcan"))
+        if transport is not None:
+            check_choice("--transport", transport, ("slcan", "socketcan"))
+        if interface == "virtual":
+            raise ConfigError("rig-serve: the virtual bus lives in one process; run-rig serves it itself")
+        bus_cfg = bus_spec(transport or (None if interface else "slcan"), interface, channel, bitrate, bus_options)
         if truth_out is not None:
             from orthosis_cli.artefacts import check_output
 
@@ -80,14 +93,15 @@ def serve(
             model = Model(truth.model)
         else:
             raise ConfigError("rig-serve: --model is required when the truth file has no model section")
-        if transport == "slcan":
+        if bus_cfg.interface == "slcan" and interface is None:
             from orthosis_cli.rig.slcan_device import PtyAdapterBus
 
             bus: Any = PtyAdapterBus()
             _emit({"pty": bus.pty_path, "experiment": experiment, "timing": cfg.timing})
         else:
-            bus = open_bus("socketcan", channel)
-            _emit({"socketcan": channel or "vcan0", "experiment": experiment, "timing": cfg.timing})
+            bus = open_bus(bus_cfg)
+            where = bus_cfg.channel or ("vcan0" if bus_cfg.interface == "socketcan" else None)
+            _emit({bus_cfg.interface: where, "experiment": experiment, "timing": cfg.timing})
         rec = None
         if truth_out is not None:
             from orthosis_cli import artefacts
@@ -99,7 +113,7 @@ def serve(
                 [model_path, config, truth_path],
                 "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth),
                 experiment=experiment,
-                transport=transport,
+                transport=bus_cfg.interface,
                 role="device-truth",
             )
             rec = RunRecorder(truth_out, prov, cfg.chunk_periods, overwrite, pace="truth")

@@ -6,8 +6,8 @@ import math
 import threading
 import time
 import uuid
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ from orthosis_cli.rig.host import Host
 from orthosis_cli.rig.protocol import Command
 from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
 from orthosis_cli.rig.sensors import Instruments
-from orthosis_cli.rig.transports import Transport, open_bus
+from orthosis_cli.rig.transports import BusSpec, open_bus
 from orthosis_cli.sim.metrics import trajectory_metrics
 
 RUN_KIND = artefacts.RIG_RUN_KIND
@@ -36,16 +36,18 @@ DATASET_KIND = artefacts.DATASET_KIND
 
 @dataclass(frozen=True)
 class RigRunSpec:
-    """What to run and over which bus: the experiment, the transport, its channel and bitrate (bit/s).
+    """What to run and over which bus: the experiment, the python-can interface, its channel and bitrate (bit/s).
 
-    Without a ``channel`` the virtual transport gets a channel of its own for the run
-    and socketcan uses ``vcan0``; slcan needs one.
+    ``transport`` is any python-can interface name (``virtual``, ``slcan`` and ``socketcan`` are
+    the shipped ones).  Without a ``channel`` the virtual transport gets a channel of its own for
+    the run and socketcan uses ``vcan0``; slcan needs one.  ``options`` go to ``can.Bus`` as they are.
     """
 
     experiment: ex.ExperimentName
-    transport: Transport = "virtual"
+    transport: str = "virtual"
     channel: str | None = None
-    bitrate: int = 1_000_000
+    bitrate: int | None = 1_000_000
+    options: Mapping[str, Any] = field(default_factory=dict)
 
 
 def initial_pose(cfg: RigConfig) -> np.ndarray:
@@ -176,7 +178,7 @@ def _run_rig(
     config_yaml = "# rig\n" + dump_yaml(cfg) + "# truth\n" + dump_yaml(truth)
     in_process = spec.transport == "virtual"
     channel = spec.channel or f"orthosis-rig-{uuid.uuid4().hex[:8]}"
-    host_bus = open_bus(spec.transport, channel if in_process else spec.channel, spec.bitrate)
+    host_bus = open_bus(BusSpec(spec.transport, channel if in_process else spec.channel, spec.bitrate, spec.options))
     device_bus = open_bus("virtual", channel) if in_process else None
     trace = Trace(trace_path(out, cfg.trace), cfg.trace) if cfg.trace != "none" else None
     recorder: RunRecorder | None = None
