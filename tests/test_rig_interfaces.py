@@ -86,7 +86,7 @@ def test_slcan_without_a_channel_is_a_usage_error(tmp_path: Path) -> None:
     [
         (["--interface", "pcann"], "--interface 'pcann': not a python-can interface (expected one of: canalystii"),
         (["--transport", "slcan", "--interface", "pcan"], "name different buses; give one"),
-        (["--transport", "pcan"], "'pcan' is not one of"),
+        (["--transport", "pcan"], "--transport 'pcan': expected one of: virtual, slcan, socketcan"),
         (["--interface", "virtual", "--bus-option", "channel=x"], "give channel with --channel"),
     ],
 )

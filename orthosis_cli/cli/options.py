@@ -7,7 +7,6 @@ import sys
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Optional
 
@@ -78,17 +77,43 @@ DaskOpt = Annotated[
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Also draw a figure to this PNG/PDF file.")]
 
 
-class TransportChoice(StrEnum):
-    """The shipped python-can interfaces, as ``--transport`` shorthands."""
-
-    virtual = "virtual"
-    slcan = "slcan"
-    socketcan = "socketcan"
+#: the rig's experiments (``orthosis_cli.rig.experiments.EXPERIMENTS``, kept here so that the help does not
+#: import the rig; a test keeps the two equal)
+EXPERIMENT_CHOICES = ("crouch-to-stand", "ankle-load", "shank-release", "thigh-torso-excitation")
+TRANSPORT_CHOICES = ("virtual", "slcan", "socketcan")
 
 
+def choices(names: tuple[str, ...]) -> dict[str, Any]:
+    """``typer.Option`` settings that show ``names`` in the help and complete them in the shell.
+
+    The value stays a plain string, checked by the command itself, so that a wrong one is the
+    usual one-line ``error:`` naming the option and the choices (click's own check prints a box).
+
+    Parameters
+    ----------
+    names : tuple of str
+        The accepted values.
+    """
+    return {"metavar": "<" + "|".join(names) + ">", "autocompletion": lambda: list(names)}
+
+
+ExperimentOpt = Annotated[
+    str,
+    typer.Option(
+        "--experiment",
+        "-e",
+        help="The experiment (or, for rig-serve, its fixture and pose).",
+        **choices(EXPERIMENT_CHOICES),
+    ),
+]
 TransportOpt = Annotated[
-    Optional[TransportChoice],
-    typer.Option("--transport", "-t", help="A shipped interface (default: virtual, the device in this process)."),
+    Optional[str],
+    typer.Option(
+        "--transport",
+        "-t",
+        help="A shipped interface (default: virtual, the device in this process).",
+        **choices(TRANSPORT_CHOICES),
+    ),
 ]
 InterfaceOpt = Annotated[
     Optional[str],
@@ -109,7 +134,7 @@ ChannelOpt = Annotated[
 BitrateOpt = Annotated[
     Optional[int],
     typer.Option(
-        "--bitrate", metavar="N", min=1, help="CAN bit rate in bit/s, where the interface takes one [1000000]."
+        "--bitrate", metavar="N", min=1, help="CAN bit rate in bit/s, where the interface takes one (default 1000000)."
     ),
 ]
 BusOptionOpt = Annotated[

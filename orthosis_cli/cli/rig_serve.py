@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -14,24 +13,19 @@ from orthosis_cli.cli.options import (
     ChannelOpt,
     ConfigOpt,
     DebugOpt,
+    ExperimentOpt,
     InterfaceOpt,
     OverwriteOpt,
     SetOpt,
+    choices,
     cli_errors,
     overrides,
     shipped,
 )
 
 
-class ServeTransport(StrEnum):
-    """What ``rig-serve`` can stand behind without ``--interface``."""
-
-    slcan = "slcan"
-    socketcan = "socketcan"
-
-
 def main(
-    experiment: Annotated[str, typer.Option("--experiment", "-e", help="Which fixture/pose to serve (as run-rig).")],
+    experiment: ExperimentOpt,
     model: Annotated[
         Optional[Path],
         typer.Option("--model", "-m", callback=shipped, help="Model for the device (unless the truth file has one)."),
@@ -43,9 +37,11 @@ def main(
     set_: SetOpt = None,
     seed: Annotated[Optional[int], typer.Option("--seed", help="Random seed (overrides the config).")] = None,
     transport: Annotated[
-        Optional[ServeTransport],
+        Optional[str],
         typer.Option(
-            "--transport", help="slcan: an emulated adapter on a pty (the default); socketcan: a CAN interface."
+            "--transport",
+            help="slcan: an emulated adapter on a pty (the default); socketcan: a CAN interface.",
+            **choices(("slcan", "socketcan")),
         ),
     ] = None,
     interface: InterfaceOpt = None,
@@ -72,7 +68,7 @@ def main(
             truth_path=truth,
             sets=overrides(set_),
             seed=seed,
-            transport=transport.value if transport is not None else None,
+            transport=transport,
             interface=interface,
             channel=channel,
             bitrate=bitrate,

@@ -13,6 +13,7 @@ from orthosis_cli.cli.options import (
     ChannelOpt,
     ConfigOpt,
     DebugOpt,
+    ExperimentOpt,
     InterfaceOpt,
     JsonOpt,
     ModelOpt,
@@ -21,6 +22,7 @@ from orthosis_cli.cli.options import (
     PlotOpt,
     SetOpt,
     TransportOpt,
+    choices,
     cli_errors,
     finish,
     overrides,
@@ -28,10 +30,6 @@ from orthosis_cli.cli.options import (
     shipped,
 )
 
-ExperimentOpt = Annotated[
-    str,
-    typer.Option("--experiment", "-e", help="crouch-to-stand | ankle-load | shank-release | thigh-torso-excitation."),
-]
 TruthOpt = Annotated[
     Optional[Path],
     typer.Option(
@@ -53,6 +51,14 @@ def main(
     channel: ChannelOpt = None,
     bitrate: BitrateOpt = None,
     bus_option: BusOptionOpt = None,
+    trace: Annotated[
+        Optional[str],
+        typer.Option(
+            "--trace",
+            help="CAN trace beside --out: log (candump), asc (Vector) or none (default: the config's, log).",
+            **choices(("log", "asc", "none")),
+        ),
+    ] = None,
     config: ConfigOpt = None,
     truth: TruthOpt = None,
     set_: SetOpt = None,
@@ -67,21 +73,25 @@ def main(
     --plot draws Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (the identification datasets).
     """
     with cli_errors(debug):
+        from orthosis_cli.config import check_choice
         from orthosis_cli.jobs import run_rig
+
+        if trace is not None:
+            check_choice("--trace", trace, ("log", "asc", "none"))
 
         res = run_rig.run(
             model,
             experiment,
             out,
             controller,
-            transport=transport.value if transport is not None else None,
+            transport=transport,
             interface=interface,
             channel=channel,
             bitrate=bitrate,
             bus_options=overrides(bus_option),
             config=config,
             truth=truth,
-            sets=overrides(set_),
+            sets=overrides(set_) + ([f"trace={trace}"] if trace is not None else []),
             seed=seed,
             plot=plot,
             overwrite=overwrite,

@@ -107,7 +107,7 @@ class Host:
         cfg: RigConfig,
         *,
         pump: Callable[[], None] | None = None,
-        trace: Callable[[can.Message], None] | None = None,
+        trace: Callable[[can.Message, bool], None] | None = None,
         on_event: Callable[[dict[str, Any]], None] | None = None,
         stop_request: StopRequest | None = None,
     ) -> None:
@@ -138,7 +138,7 @@ class Host:
     def _send(self, msg: can.Message) -> None:
         self.bus.send(msg)
         if self.trace is not None:
-            self.trace(msg)
+            self.trace(msg, True)
 
     def event(self, kind: str, name: str, detail: str = "") -> None:
         """Record a host event in ``events`` (and pass it to ``on_event``), at the last observation's time and tick.
@@ -252,7 +252,7 @@ class Host:
             if msg is None:
                 return None
             if self.trace is not None:
-                self.trace(msg)
+                self.trace(msg, False)
             try:
                 fr = self.proto.decode(msg)
             except E2EError as exc:

@@ -177,23 +177,61 @@ def trace_path(out: str | Path, fmt: str) -> Path:
 
 
 class Trace:
-    """CAN trace via python-can's writers; every frame the host sent or received."""
+    """CAN trace via python-can's writers; every frame the host sent (Tx) or received (Rx).
 
-    def __init__(self, path: Path, fmt: str) -> None:
+    Every frame is logged on one channel name for the bus (``channel``), whatever the
+    interface stamped on it: the virtual bus names a received frame after its sender's
+    channel, and a frame the host builds has none, so candump's and ASC's channel and
+    direction filters would otherwise not work.
+    """
+
+    def __init__(self, path: Path, fmt: str, channel: str = "can0") -> None:
         self.path = path
+        self.channel = channel
         self.writer: can.Listener = can.CanutilsLogWriter(str(path)) if fmt == "log" else can.ASCWriter(str(path))
 
-    def __call__(self, msg: can.Message) -> None:
-        """Log one frame (stamped with the wall clock when the bus gave it no time)."""
-        if not msg.timestamp:
-            import time
+    def __call__(self, msg: can.Message, sent: bool = False) -> None:
+        """Log one frame (stamped with the wall clock when the bus gave it no time).
 
-            msg.timestamp = time.time()
-        self.writer.on_message_received(msg)
+        Parameters
+        ----------
+        msg : can.Message
+            The frame; not modified.
+        sent : bool
+            True for a frame the host sent (Tx), False for one it received (Rx).
+        """
+        import copy
+        import time
+
+        rec = copy.copy(msg)
+        rec.timestamp = msg.timestamp or time.time()
+        rec.is_rx = not sent
+        rec.channel = self.channel
+        self.writer.on_message_received(rec)
 
     def close(self) -> None:
         """Stop the writer, which closes the trace file."""
         self.writer.stop()
+
+
+def trace_channel(interface: str, channel: str | None) -> str:
+    """The one channel name a bus's frames carry in the trace: the bus's own name where it is one word.
+
+    ``can0`` stays ``can0`` and ``PCAN_USBBUS1`` stays itself; a serial port or pty
+    (``/dev/ttyACM0``) and the virtual bus's per-run name become ``slcan0`` and ``virtual0``.
+
+    Parameters
+    ----------
+    interface : str
+        The python-can interface.
+    channel : str, optional
+        Its channel as the user gave it.
+    """
+    import re
+
+    if interface != "virtual" and channel and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", channel):
+        return channel
+    return f"{interface}0"
 
 
 @dataclass

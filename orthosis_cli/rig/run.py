@@ -25,7 +25,7 @@ from orthosis_cli.rig.config import RigConfig, Truth
 from orthosis_cli.rig.device import Device
 from orthosis_cli.rig.host import Host
 from orthosis_cli.rig.protocol import Command
-from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_path
+from orthosis_cli.rig.recorder import RunRecorder, Trace, trace_channel, trace_path
 from orthosis_cli.rig.sensors import Instruments
 from orthosis_cli.rig.transports import BusSpec, open_bus
 from orthosis_cli.sim.metrics import trajectory_metrics
@@ -180,7 +180,9 @@ def _run_rig(
     channel = spec.channel or f"orthosis-rig-{uuid.uuid4().hex[:8]}"
     host_bus = open_bus(BusSpec(spec.transport, channel if in_process else spec.channel, spec.bitrate, spec.options))
     device_bus = open_bus("virtual", channel) if in_process else None
-    trace = Trace(trace_path(out, cfg.trace), cfg.trace) if cfg.trace != "none" else None
+    trace = None
+    if cfg.trace != "none":
+        trace = Trace(trace_path(out, cfg.trace), cfg.trace, trace_channel(spec.transport, spec.channel))
     recorder: RunRecorder | None = None
     device: Device | None = None
     host: Host | None = None
