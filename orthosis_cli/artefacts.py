@@ -465,8 +465,8 @@ def artefact_kind(path: str | Path) -> str | None:
 def describe(path: str | Path) -> dict[str, Any]:
     """Kind, schema version, provenance and contents of an artefact (for ``info``).
 
-    For HDF5 the contents are every dataset's shape and dtype and every group's attribute names;
-    for YAML they are the body's top-level keys.
+    For HDF5 the contents are every dataset's shape, dtype and attributes (units, names of codes,
+    columns...) and every group's attributes; for YAML they are the body's top-level keys.
 
     Parameters
     ----------
@@ -482,10 +482,11 @@ def describe(path: str | Path) -> dict[str, Any]:
             def visit(name: str, obj: Any) -> None:
                 import h5py
 
+                meta = {k: _plain(v) for k, v in obj.attrs.items()}
                 if isinstance(obj, h5py.Dataset):
-                    contents["/" + name] = {"shape": list(obj.shape), "dtype": str(obj.dtype)}
+                    contents["/" + name] = {"shape": list(obj.shape), "dtype": str(obj.dtype), "attributes": meta}
                 else:
-                    contents["/" + name + "/"] = {"attrs": sorted(obj.attrs.keys())}
+                    contents["/" + name + "/"] = {"attrs": sorted(obj.attrs.keys()), "attributes": meta}
 
             fh.visititems(visit)
         if "inputs" in attrs and isinstance(attrs["inputs"], str):

@@ -38,6 +38,12 @@ def main(
         Path, typer.Option("--ankle", callback=shipped, help="Ankle stiffness (identify-ankle output or Table 3 YAML).")
     ],
     out: OutOpt,
+    name: Annotated[
+        str, typer.Option("--name", help="The model's name, shown in plot titles and the report (config: name).")
+    ] = "",
+    description: Annotated[
+        str, typer.Option("--description", help="What the model describes (config: description).")
+    ] = "",
     config: ConfigOpt = None,
     set_: SetOpt = None,
     overwrite: OverwriteOpt = False,
@@ -48,4 +54,7 @@ def main(
     with cli_errors(debug):
         from orthosis_cli.jobs import assemble
 
-        finish(assemble.run(shank, thigh_torso, ankle, out, config, overrides(set_), overwrite), json_)
+        res = assemble.run(
+            shank, thigh_torso, ankle, out, config, overrides(set_), overwrite, name=name, description=description
+        )
+        finish(res, json_)

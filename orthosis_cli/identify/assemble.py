@@ -78,6 +78,7 @@ def assemble(shank: ShankParams, thigh_torso: ThighTorsoParams, ankle: AnklePara
         ankle_stiffness=ankle.stiffness(),
         assumptions=cfg.assumptions,
         standard_errors=se,
+        name=cfg.name,
         description=cfg.description or "assembled by orthosis assemble (Eq. 11)",
     )
     return Model(params)

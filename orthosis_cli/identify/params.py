@@ -168,6 +168,8 @@ class AssembleConfig:
 
     links: Links = Links(shank_length_m=0.300, thigh_length_m=0.301, trunk_length_m=0.472)
     assumptions: Assumptions = Assumptions()
+    #: the assembled model's name and description (``assemble --name/--description``)
+    name: str = ""
     description: str = ""
 
 

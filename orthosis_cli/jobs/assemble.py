@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from orthosis_cli import artefacts
@@ -21,6 +22,9 @@ def run(
     config: Path | None = None,
     sets: Sequence[str] = (),
     overwrite: bool = False,
+    *,
+    name: str = "",
+    description: str = "",
 ) -> JobResult:
     """Combine shank, thigh-torso and ankle parameters into the triple-pendulum model (Eq. 11, Table 6).
 
@@ -36,8 +40,11 @@ def run(
         ``--set`` overrides of the config.
     overwrite : bool
         Replace an existing output.
+    name, description : str
+        The model's name and description; non-empty values replace the config's.
     """
     cfg = load(AssembleConfig, config, sets)
+    cfg = replace(cfg, name=name or cfg.name, description=description or cfg.description)
     artefacts.check_outputs(overwrite, out, out_formats=("hdf5", "yaml"))
     sh, tt, an = (
         read_params(ShankParams, shank),
@@ -49,5 +56,11 @@ def run(
     save_model(model, out, prov, overwrite)
     phi = model.phi_full.tolist()
     lines = [f"{name:>6} = {v: .5g}" for name, v in zip(PHI_NAMES, phi, strict=True)] + [f"wrote {out}"]
-    summary = {"out": str(out), "phi": dict(zip(PHI_NAMES, phi, strict=True)), "model_sha256": model.digest()}
+    summary = {
+        "out": str(out),
+        "name": model.name,
+        "description": model.params.description,
+        "phi": dict(zip(PHI_NAMES, phi, strict=True)),
+        "model_sha256": model.digest(),
+    }
     return JobResult(summary=summary, lines=lines)

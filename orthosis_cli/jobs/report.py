@@ -38,7 +38,10 @@ def section_model(out: Path) -> list[str]:
         The results folder.
     """
     m = load_model(out / "model.h5")
-    lines = ["## Model (Eq. 11, Table 6)", "", "| parameter | assembled |", "| --- | --- |"]
+    lines = ["## Model (Eq. 11, Table 6)", ""]
+    if m.name or m.params.description:  # the model's own words about what it is
+        lines += [" ".join(p for p in (f"**{m.name}**." if m.name else "", m.params.description) if p), ""]
+    lines += ["| parameter | assembled |", "| --- | --- |"]
     for i, v in enumerate(m.phi_full, start=1):
         lines.append(f"| Phi_{i} | {v:.5g} |")
     P0, Pk, _, Dk = mbc_basis(m)

@@ -69,7 +69,7 @@ def run(
     write_trajectory(out, traj, prov, overwrite)
     if plot is not None:
         ref = simulate(m, make_controller(replace(spec, type="linearized-mbc"), m), cfg) if compare else None
-        trajectory_figure(traj, plot, compare=ref)
+        trajectory_figure(traj, plot, compare=ref, model_name=m.name)
     d = traj.metrics.as_dict()
     lines = [f"{k:>30} = {v}" for k, v in d.items()]
     lines.append(f"wrote {out}" + (f" and {plot}" if plot is not None else ""))

@@ -108,7 +108,7 @@ def run(
     notes = []
     if plot is not None:
         if sh == (1, 1):
-            viability_figure(vs.read_map(out), plot, title=ctl.name)
+            viability_figure(vs.read_map(out), plot, title=ctl.name + (f", {m.name}" if m.name else ""))
         else:
             notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")
     summary = {"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions}

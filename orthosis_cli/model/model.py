@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.config import dump_yaml
+from orthosis_cli.config import dump_yaml, to_mapping
 from orthosis_cli.errors import ModelError
 from orthosis_cli.model import friction as _friction
 from orthosis_cli.model import pendulum as _pend
@@ -51,6 +51,12 @@ class Model:
             raise ModelError("inertial: the mass matrix at upright is not positive definite; check Phi_1..Phi_6")
 
     # -- identity -------------------------------------------------------------
+
+    @property
+    def name(self) -> str:
+        """The model's name as its file gives it (empty when it has none)."""
+        return self.params.name
+
     @property
     def phi(self) -> Array:
         """Nominal base parameters Phi_1..Phi_6."""
@@ -68,7 +74,10 @@ class Model:
 
     def to_yaml(self) -> str:
         """The parameters as canonical YAML: the body of a model artefact, without its provenance header."""
-        return dump_yaml(self.params)
+        body = to_mapping(self.params)
+        if not body.get("name"):
+            del body["name"]  # so that a model without a name keeps the digest it had before names existed
+        return dump_yaml(body)
 
     def digest(self) -> str:
         """sha256 of the canonical parameter YAML: identifies the model in artefacts."""

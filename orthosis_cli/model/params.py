@@ -195,4 +195,6 @@ class ModelParams:
     ankle_stiffness: AnkleStiffness
     assumptions: Assumptions = field(default_factory=Assumptions)
     standard_errors: StandardErrors | None = None
+    #: a short name for the device (shown in plot titles and the report), e.g. "child orthosis, size M"
+    name: str = ""
     description: str = ""

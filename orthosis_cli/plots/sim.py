@@ -17,7 +17,7 @@ import numpy as np
 from orthosis_cli.plots import pyplot, save
 
 
-def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
+def trajectory_figure(traj: Any, path: str | Path, compare: Any = None, model_name: str = "") -> Path:
     """Angles (deg from upright), torques (Nm) and ZMP (mm) against time.
 
     Parameters
@@ -28,6 +28,8 @@ def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
         The figure to write.
     compare : Trajectory, optional
         A second run drawn dashed, labelled linearised (Fig. 9).
+    model_name : str
+        The model's name, added to the title when it has one.
     """
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(6.5, 7.5), sharex=True)
@@ -52,7 +54,7 @@ def trajectory_figure(traj: Any, path: str | Path, compare: Any = None) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2, loc="best")
-    axes[0].set_title(f"crouch-to-stand, {traj.controller}")
+    axes[0].set_title(f"crouch-to-stand, {traj.controller}" + (f", {model_name}" if model_name else ""))
     fig.tight_layout()
     return save(fig, path)
 

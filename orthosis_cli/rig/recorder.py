@@ -109,6 +109,7 @@ class RunRecorder:
                         dtype=arr.dtype,
                         chunks=(max(self.chunk, 1), *arr.shape[1:]),
                     )
+                    _describe_coded(self.fh[name], k)
                 ds = self.fh[name]
                 n = ds.shape[0]
                 ds.resize(n + arr.shape[0], axis=0)
@@ -161,6 +162,18 @@ class RunRecorder:
         self.fh.attrs["complete"] = bool(complete)
         self.fh.flush()
         self.fh.close()
+
+
+def _describe_coded(ds: Any, name: str) -> None:
+    # a coded column names its codes where it is stored, so that the file explains itself
+    from orthosis_cli.rig.protocol import State
+    from orthosis_cli.rig.safety import Fault
+
+    if name == "state":
+        # code i is names[i], as in every other coded array of the tool
+        ds.attrs["names"] = json.dumps([State(i).name.lower().replace("_", "-") for i in range(len(State))])
+    elif name == "fault_flags":
+        ds.attrs["bits"] = json.dumps({int(f.bit): f.name.lower().replace("_", "-") for f in Fault})
 
 
 def trace_path(out: str | Path, fmt: str) -> Path:

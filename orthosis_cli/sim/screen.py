@@ -12,6 +12,7 @@ then chooses among the starts that pass.  It is handed to
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -185,6 +186,11 @@ class ScreenResult:
         scr.attrs["accept"] = ",".join(sc.accept)
         for name in ("outcome", "peak_torque_nm", "settling_time_s", "zmp_min_m", "zmp_max_m", "passed"):
             scr[name] = getattr(self, name)
+        # the codes' names on the coded array itself, as viability's /outcome carries them
+        scr["outcome"].attrs["names"] = json.dumps(list(SCREEN_OUTCOMES))
+        scr["outcome"].attrs["not_screened"] = NOT_SCREENED
+        for name, unit in (("peak_torque_nm", "Nm"), ("settling_time_s", "s"), ("zmp_min_m", "m"), ("zmp_max_m", "m")):
+            scr[name].attrs["units"] = unit
 
 
 def describe_counts(counts: dict[str, int]) -> str:

@@ -300,6 +300,12 @@ def run(
     part = partial_path(out)
     artefacts.check_output(out, overwrite)  # exists, folder, writable: before any chunk runs
     ident = RunIdentity.of(model, controller_yaml, cfg)
+    if not shard_chunks(ident.n_chunks, shard):
+        # an empty shard would write a map of nothing and report 0% of every outcome
+        raise ConfigError(
+            f"--shard {shard[0]}/{shard[1]}: this map has only {ident.n_chunks} chunks "
+            f"(chunk_cells {cfg.chunk_cells}); no work for this shard"
+        )
     if part.exists() and not resume:
         if not overwrite:
             raise OutputExistsError(
