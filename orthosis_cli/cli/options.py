@@ -74,6 +74,9 @@ WorkersOpt = Annotated[
 DaskOpt = Annotated[
     Optional[str], typer.Option("--dask", help="Address of a running Dask scheduler (tcp://host:port).")
 ]
+QuietOpt = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress on stderr (results, warnings and errors still show).")
+]
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Also draw a figure to this PNG/PDF file.")]
 
 
@@ -201,6 +204,16 @@ def _json_default(o: Any) -> Any:
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)
+
+
+def silent(message: str) -> None:
+    """``progress`` under ``--quiet``: nothing.
+
+    Parameters
+    ----------
+    message : str
+        The progress line, dropped.
+    """
 
 
 def finish(result: JobResult, json_: bool) -> None:

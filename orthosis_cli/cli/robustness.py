@@ -18,6 +18,7 @@ from orthosis_cli.cli.options import (
     OutOpt,
     OverwriteOpt,
     PlotOpt,
+    QuietOpt,
     SeedOpt,
     SetOpt,
     WorkersOpt,
@@ -52,13 +53,14 @@ def main(
     plot: PlotOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
+    quiet: QuietOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Score a controller under model error, identified uncertainty, noise, lag, delay, pushes and saturation."""
     with cli_errors(debug):
         from orthosis_cli.jobs import robustness
 
-        with ProgressBar("chunks") as bar:
+        with ProgressBar("robustness: chunks", quiet=quiet) as bar:
             res = robustness.run(
                 model,
                 controller,

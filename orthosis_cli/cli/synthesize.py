@@ -16,6 +16,7 @@ from orthosis_cli.cli.options import (
     OutOpt,
     OverwriteOpt,
     PlotOpt,
+    QuietOpt,
     SeedOpt,
     SetOpt,
     WorkersOpt,
@@ -24,6 +25,7 @@ from orthosis_cli.cli.options import (
     overrides,
     progress,
     shipped,
+    silent,
 )
 from orthosis_cli.cli.progress import ProgressBar
 
@@ -72,13 +74,14 @@ def main(
     plot: PlotOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
+    quiet: QuietOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Gains by pole placement (Eq. 18-19, many starts) or designed on the nonlinear plant (--objective viability)."""
     with cli_errors(debug):
         from orthosis_cli.jobs import synthesize
 
-        with ProgressBar("synthesize", {"best": "-"}) as bar:
+        with ProgressBar("synthesize", {"best": "-"}, quiet=quiet) as bar:
 
             def on_start(done: int, total: int, best: float) -> None:
                 bar.update(done, total, best=f"J {best:.4g}")
@@ -102,6 +105,6 @@ def main(
                 overwrite=overwrite,
                 progress=on_start,
                 design_progress=on_generation,
-                notify=progress,
+                notify=silent if quiet else progress,
             )
         finish(res, json_)

@@ -17,12 +17,14 @@ from orthosis_cli.cli.options import (
     OutOpt,
     OverwriteOpt,
     PlotOpt,
+    QuietOpt,
     SetOpt,
     WorkersOpt,
     cli_errors,
     finish,
     overrides,
     progress,
+    silent,
 )
 from orthosis_cli.cli.progress import ProgressBar
 
@@ -42,6 +44,7 @@ def main(
     ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted run from OUT.partial.h5.")] = False,
     json_: JsonOpt = False,
+    quiet: QuietOpt = False,
     plot: PlotOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -49,7 +52,7 @@ def main(
     with cli_errors(debug):
         from orthosis_cli.jobs import viability
 
-        with ProgressBar("chunks") as bar:
+        with ProgressBar("viability: chunks", quiet=quiet) as bar:
             res = viability.run(
                 model,
                 controller,
@@ -63,7 +66,7 @@ def main(
                 resume=resume,
                 plot=plot,
                 overwrite=overwrite,
-                notify=progress,
+                notify=silent if quiet else progress,
                 progress=bar.update,
             )
         finish(res, json_)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
@@ -86,11 +85,24 @@ def run(
         controller_spec=spec_to_mapping(spec),
     )
     artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
-    if resume and not vs.partial_path(out).exists():
+    resuming = resume and vs.partial_path(out).exists()
+    if resume and not resuming:
         notify(f"note: --resume: no {vs.partial_path(out)} to continue; starting a fresh run")
     if plot is not None:
         plots.require()
-    kw: dict[str, Any] = {"progress": progress} if progress is not None else {}
+    first: list[int] = []
+
+    def on_progress(done: int, total: int) -> None:
+        if not first:  # the store reports the chunks kept from before first
+            first.append(done)
+            if resuming:
+                notify(
+                    f"--resume: {done} of {total} chunks were already done in {vs.partial_path(out)}; "
+                    f"computing the other {total - done}"
+                )
+        if progress is not None:
+            progress(done, total)
+
     with make_executor(workers, dask, threads=True) as ex:
         res = vs.run(
             m,
@@ -103,7 +115,7 @@ def run(
             shard=sh,
             resume=resume,
             overwrite=overwrite,
-            **kw,
+            progress=on_progress,
         )
     notes = []
     if plot is not None:
@@ -112,4 +124,9 @@ def run(
         else:
             notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")
     summary = {"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions}
+    summary["chunks"] = {
+        "total": res.chunks_total,
+        "computed": res.chunks_run,
+        "resumed": res.chunks_total - res.chunks_run,
+    }
     return JobResult(summary=summary, lines=[*fraction_lines(res.fractions), f"wrote {out}"], notes=notes)
