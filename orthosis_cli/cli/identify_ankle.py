@@ -8,13 +8,16 @@ from typing import Annotated
 import typer
 
 from orthosis_cli.cli.options import (
+    ColumnsOpt,
     ConfigOpt,
     DebugOpt,
+    DelimiterOpt,
     JsonOpt,
     OutOpt,
     OverwriteOpt,
     PlotOpt,
     SetOpt,
+    UnitsOpt,
     cli_errors,
     finish,
     overrides,
@@ -33,13 +36,25 @@ def main(
     config: ConfigOpt = None,
     set_: SetOpt = None,
     plot: PlotOpt = None,
+    columns: ColumnsOpt = None,
+    units: UnitsOpt = None,
+    delimiter: DelimiterOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Fit the ankle stiffness model (Eq. 8, six parameters) by nonlinear least squares."""
     with cli_errors(debug):
-        from orthosis_cli.jobs.identify import identify_ankle
+        from orthosis_cli.jobs.identify import CsvOptions, identify_ankle
 
-        res = identify_ankle(data, out, config, overrides(set_), plot, overwrite, notify=progress)
+        res = identify_ankle(
+            data,
+            out,
+            config,
+            overrides(set_),
+            plot,
+            overwrite,
+            notify=progress,
+            csv=CsvOptions(columns, units, delimiter),
+        )
         finish(res, json_)

@@ -8,13 +8,16 @@ from typing import Annotated
 import typer
 
 from orthosis_cli.cli.options import (
+    ColumnsOpt,
     ConfigOpt,
     DebugOpt,
+    DelimiterOpt,
     JsonOpt,
     OutOpt,
     OverwriteOpt,
     PlotOpt,
     SetOpt,
+    UnitsOpt,
     cli_errors,
     finish,
     overrides,
@@ -46,13 +49,26 @@ def main(
     config: ConfigOpt = None,
     set_: SetOpt = None,
     plot: PlotOpt = None,
+    columns: ColumnsOpt = None,
+    units: UnitsOpt = None,
+    delimiter: DelimiterOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Identify the shank pendulum (Eq. 9: m1 x1, inertia, ankle damping, q_r) by linear regression."""
     with cli_errors(debug):
-        from orthosis_cli.jobs.identify import identify_shank
+        from orthosis_cli.jobs.identify import CsvOptions, identify_shank
 
-        res = identify_shank(data, ankle, out, config, overrides(set_), plot, overwrite, notify=progress)
+        res = identify_shank(
+            data,
+            ankle,
+            out,
+            config,
+            overrides(set_),
+            plot,
+            overwrite,
+            notify=progress,
+            csv=CsvOptions(columns, units, delimiter),
+        )
         finish(res, json_)

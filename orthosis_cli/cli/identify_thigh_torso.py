@@ -8,13 +8,16 @@ from typing import Annotated
 import typer
 
 from orthosis_cli.cli.options import (
+    ColumnsOpt,
     ConfigOpt,
     DebugOpt,
+    DelimiterOpt,
     JsonOpt,
     OutOpt,
     OverwriteOpt,
     PlotOpt,
     SetOpt,
+    UnitsOpt,
     cli_errors,
     finish,
     overrides,
@@ -39,13 +42,25 @@ def main(
     config: ConfigOpt = None,
     set_: SetOpt = None,
     plot: PlotOpt = None,
+    columns: ColumnsOpt = None,
+    units: UnitsOpt = None,
+    delimiter: DelimiterOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Identify the thigh-torso double pendulum (Eq. 10: inertia, friction, bias) by linear regression."""
     with cli_errors(debug):
-        from orthosis_cli.jobs.identify import identify_thigh_torso
+        from orthosis_cli.jobs.identify import CsvOptions, identify_thigh_torso
 
-        res = identify_thigh_torso(data, out, config, overrides(set_), plot, overwrite, notify=progress)
+        res = identify_thigh_torso(
+            data,
+            out,
+            config,
+            overrides(set_),
+            plot,
+            overwrite,
+            notify=progress,
+            csv=CsvOptions(columns, units, delimiter),
+        )
         finish(res, json_)

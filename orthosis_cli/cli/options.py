@@ -149,6 +149,27 @@ BusOptionOpt = Annotated[
     ),
 ]
 
+ColumnsOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--columns",
+        metavar="QTY=COLUMN,...",
+        help="CSV: the lab's column of each quantity, e.g. t=Time,angle=Angle (config: columns).",
+    ),
+]
+UnitsOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--units",
+        metavar="QTY=UNIT,...",
+        help="CSV: each column's unit, e.g. t=ms,angle=deg,moment=Nmm (s|ms, rad|deg, Nm|Nmm|mNm; config: units).",
+    ),
+]
+DelimiterOpt = Annotated[
+    Optional[str],
+    typer.Option("--delimiter", metavar="<auto|,|;|tab|space>", help="CSV: the field separator (default: detected)."),
+]
+
 #: --debug given on the top-level command applies to all
 GLOBAL = {"debug": False}
 

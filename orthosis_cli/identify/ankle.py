@@ -27,6 +27,7 @@ from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import AnkleData
+from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
 from orthosis_cli.identify.params import AnkleParams
 from orthosis_cli.identify.regression import condition_numbers, physical
 from orthosis_cli.model.ankle import sigmoid
@@ -47,6 +48,10 @@ class AnkleIdentConfig:
     min_points: int = 12
     #: refuse a fit whose Jacobian (unit-norm columns) is worse conditioned than this
     max_condition: float = 1.0e4
+    #: a lab's CSV: the column of each quantity, its unit, the delimiter (docs/identification.md)
+    columns: CsvColumns = CsvColumns()
+    units: CsvUnits = CsvUnits()
+    delimiter: str = "auto"
     #: ankle-load data with fewer points per side cannot seed both linear fits
     min_points_per_side: int = 3
 
@@ -55,6 +60,7 @@ class AnkleIdentConfig:
         positive(self.max_angle_span_rad, "max_angle_span_rad")
         require(self.min_points >= 7, "min_points", "at least 7 (six parameters and a residual)")
         positive(self.max_condition, "max_condition")
+        check_delimiter(self.delimiter)
         require(self.min_points_per_side >= 2, "min_points_per_side", "at least 2")
 
 

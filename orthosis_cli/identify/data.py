@@ -7,14 +7,14 @@ Three experiments (Sect. 2.3-2.5), one layout each (see docs/identification.md):
 * ``thigh-torso-excitation``: the upside-down double pendulum under excitation torques (Eq. 10).
 
 HDF5 files are ``orthosis/dataset`` artefacts with a root attribute ``experiment``.
-CSV files have a header row; the columns are listed in :data:`CSV_COLUMNS`.
-Everything is SI: radians, Nm, seconds.  Every check raises
+CSV files have a header row; their columns, units and delimiter are the canonical ones of
+:data:`orthosis_cli.identify.lab_csv.QUANTITIES` or a lab's own (:class:`~orthosis_cli.identify.lab_csv.CsvLayout`).
+Everything is SI once read: radians, Nm, seconds.  Every check raises
 :class:`~orthosis_cli.errors.DataError` with one line naming the file and the problem.
 """
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,19 +24,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.errors import ArtefactError, DataError, InputNotFoundError
+from orthosis_cli.errors import ArtefactError, DataError
+from orthosis_cli.identify.lab_csv import CsvLayout, check_time_scale, read_csv
 
 Array = NDArray[Any]
 
 DATASET_KIND = artefacts.DATASET_KIND
 EXPERIMENTS = ("ankle-load", "shank-release", "thigh-torso-excitation")
-
-#: required (and optional) CSV columns per experiment
-CSV_COLUMNS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "ankle-load": (("moment_nm", "angle_rad"), ("direction",)),
-    "shank-release": (("trial", "t_s", "angle_rad"), ("release_time_s",)),
-    "thigh-torso-excitation": (("t_s", "thigh_rad", "hip_rad", "knee_torque_nm", "hip_torque_nm"), ()),
-}
 
 
 @dataclass(frozen=True)
@@ -172,40 +166,6 @@ def _is_csv(path: Path) -> bool:
     return path.suffix.lower() in (".csv", ".txt")
 
 
-def _read_csv(path: Path, experiment: str) -> dict[str, Array]:
-    required, optional = CSV_COLUMNS[experiment]
-    if not path.exists():
-        raise InputNotFoundError(f"{path}: file not found")
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except UnicodeDecodeError:
-        raise DataError(f"{path}: not a text file; expected CSV") from None
-    if not rows:
-        raise DataError(f"{path}: empty CSV file (a header row {','.join(required)} is required)")
-    header = [h.strip() for h in rows[0]]
-    for col in required:
-        if col not in header:
-            raise DataError(
-                f"{path}: missing column '{col}' ({experiment} CSV needs {','.join(required)}; "
-                f"found {','.join(header)})"
-            )
-    wanted = [c for c in (*required, *optional) if c in header]
-    cols: dict[str, list[float]] = {c: [] for c in wanted}
-    for lineno, row in enumerate(rows[1:], start=2):
-        if not any(cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise DataError(f"{path}: line {lineno} has {len(row)} fields, the header has {len(header)}")
-        for c in wanted:
-            cell = row[header.index(c)].strip()
-            try:
-                cols[c].append(float(cell))
-            except ValueError:
-                raise DataError(f"{path}: line {lineno}, column '{c}': '{cell}' is not a number") from None
-    return {c: np.asarray(v, dtype=float) for c, v in cols.items()}
-
-
 def _open_dataset(path: Path, experiment: str) -> Any:
 
     cm = artefacts.open_h5(path, DATASET_KIND)
@@ -224,7 +184,9 @@ def _h5_array(path: Path, fh: Any, name: str) -> Array:
     return np.asarray(fh[name][()], dtype=float)
 
 
-def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points: int = 8) -> AnkleData:
+def read_ankle(
+    path: str | Path, *, max_angle_span_rad: float = 1.0, min_points: int = 8, layout: CsvLayout | None = None
+) -> AnkleData:
     """Read and check an ankle-load dataset (Sect. 2.3).
 
     Without a ``direction`` column (or dataset), the sign of each moment is taken as the sweep direction.
@@ -232,16 +194,18 @@ def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points:
     Parameters
     ----------
     path : str or Path
-        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``ankle-load`` dataset.
+        A CSV (``.csv``/``.txt``: see ``layout``) or an HDF5 ``ankle-load`` dataset.
     max_angle_span_rad : float
         ``angle_rad`` spanning more than this is taken for degrees, rad.
     min_points : int
         The fewest moment-angle pairs accepted.
+    layout : CsvLayout, optional
+        A CSV's column names, units and delimiter (default: the canonical ones).
     """
     p = Path(path)
     src = str(p)
     if _is_csv(p):
-        cols = _read_csv(p, "ankle-load")
+        cols = read_csv(p, "ankle-load", layout)
         moment, angle = cols["moment_nm"], cols["angle_rad"]
         direction = cols.get("direction", np.sign(moment))
     else:
@@ -261,7 +225,9 @@ def read_ankle(path: str | Path, *, max_angle_span_rad: float = 1.0, min_points:
     return AnkleData(moment=moment, angle=angle, direction=np.asarray(direction).astype(int), source=src)
 
 
-def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples: int = 20) -> ShankData:
+def read_shank(
+    path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples: int = 20, layout: CsvLayout | None = None
+) -> ShankData:
     """Read and check a shank-release dataset (Sect. 2.4): one or more trials.
 
     In a CSV the ``trial`` column groups the rows into trials; in HDF5 each subgroup of ``/trials`` is one.
@@ -271,17 +237,19 @@ def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples
     Parameters
     ----------
     path : str or Path
-        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``shank-release`` dataset.
+        A CSV (``.csv``/``.txt``: see ``layout``) or an HDF5 ``shank-release`` dataset.
     max_angle_span_rad : float
         A trial's ``angle_rad`` spanning more than this is taken for degrees, rad.
     min_samples : int
         The fewest samples accepted per trial.
+    layout : CsvLayout, optional
+        A CSV's column names, units and delimiter (default: the canonical ones).
     """
     p = Path(path)
     src = str(p)
     raw: list[tuple[str, Array, Array, float | None, int]] = []
     if _is_csv(p):
-        cols = _read_csv(p, "shank-release")
+        cols = read_csv(p, "shank-release", layout)
         check_finite(src, "trial", cols["trial"])
         for k in np.unique(cols["trial"]):
             sel = cols["trial"] == k
@@ -319,6 +287,7 @@ def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples
         check_finite(src, f"{where} angle_rad", ang)
         check_count(src, where, t.size, min_samples, "for the smoothing spline")
         check_time(src, f"{where} t_s", t)
+        check_time_scale(src, f"{where} t_s", t)
         check_radians(src, f"{where} angle_rad", ang, max_angle_span_rad)
         release = float(t[0]) if rel is None else rel
         if not math.isfinite(release):
@@ -329,23 +298,27 @@ def read_shank(path: str | Path, *, max_angle_span_rad: float = 1.0, min_samples
     return ShankData(trials=tuple(trials), source=src)
 
 
-def read_thigh_torso(path: str | Path, *, max_angle_span_rad: float = math.pi, min_samples: int = 20) -> ThighTorsoData:
+def read_thigh_torso(
+    path: str | Path, *, max_angle_span_rad: float = math.pi, min_samples: int = 20, layout: CsvLayout | None = None
+) -> ThighTorsoData:
     """Read and check a thigh-torso-excitation dataset (Sect. 2.5).
 
     Parameters
     ----------
     path : str or Path
-        A CSV (``.csv``/``.txt``, columns in :data:`CSV_COLUMNS`) or an HDF5 ``thigh-torso-excitation``
+        A CSV (``.csv``/``.txt``: see ``layout``) or an HDF5 ``thigh-torso-excitation``
         dataset (``/t_s`` (N,), ``/q_rad`` (N, 2), ``/u_nm`` (N, 2)).
     max_angle_span_rad : float
         A thigh or hip angle spanning more than this is taken for degrees, rad.
     min_samples : int
         The fewest samples accepted.
+    layout : CsvLayout, optional
+        A CSV's column names, units and delimiter (default: the canonical ones).
     """
     p = Path(path)
     src = str(p)
     if _is_csv(p):
-        cols = _read_csv(p, "thigh-torso-excitation")
+        cols = read_csv(p, "thigh-torso-excitation", layout)
         t = cols["t_s"]
         q = np.stack([cols["thigh_rad"], cols["hip_rad"]], axis=-1)
         u = np.stack([cols["knee_torque_nm"], cols["hip_torque_nm"]], axis=-1)
@@ -364,6 +337,7 @@ def read_thigh_torso(path: str | Path, *, max_angle_span_rad: float = math.pi, m
     check_finite(src, "u_nm", u)
     check_count(src, "thigh-torso-excitation", t.size, min_samples, "for the smoothing spline")
     check_time(src, "t_s", t)
+    check_time_scale(src, "t_s", t)
     check_radians(src, "thigh angle (q_rad[:, 0])", q[:, 0], max_angle_span_rad)
     check_radians(src, "hip angle (q_rad[:, 1])", q[:, 1], max_angle_span_rad)
     return ThighTorsoData(t=t, q=q, u=u, source=src)

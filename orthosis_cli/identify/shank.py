@@ -33,6 +33,7 @@ from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ShankData
+from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
 from orthosis_cli.identify.params import AnkleParams, ShankParams
 from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
@@ -69,6 +70,10 @@ class ShankIdentConfig:
     min_samples: int = 50
     #: refuse a regressor (unit-norm columns) worse conditioned than this
     max_condition: float = 1.0e4
+    #: a lab's CSV: the column of each quantity, its unit, the delimiter (docs/identification.md)
+    columns: CsvColumns = CsvColumns()
+    units: CsvUnits = CsvUnits()
+    delimiter: str = "auto"
 
     def __post_init__(self) -> None:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
@@ -81,6 +86,7 @@ class ShankIdentConfig:
         positive(self.max_angle_span_rad, "max_angle_span_rad")
         require(self.min_samples >= 5, "min_samples", "at least 5")
         positive(self.max_condition, "max_condition")
+        check_delimiter(self.delimiter)
         if self.mass_moment_kg_m is not None:
             require(math.isfinite(self.mass_moment_kg_m), "mass_moment_kg_m", "must be a finite number or null")
 

@@ -31,6 +31,7 @@ from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ThighTorsoData
+from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
 from orthosis_cli.identify.params import ThighTorsoParams
 from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
@@ -69,6 +70,10 @@ class ThighTorsoIdentConfig:
     min_samples: int = 50
     #: refuse a regressor (unit-norm columns) worse conditioned than this
     max_condition: float = 1.0e4
+    #: a lab's CSV: the column of each quantity, its unit, the delimiter (docs/identification.md)
+    columns: CsvColumns = CsvColumns()
+    units: CsvUnits = CsvUnits()
+    delimiter: str = "auto"
 
     def __post_init__(self) -> None:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
@@ -79,6 +84,7 @@ class ThighTorsoIdentConfig:
         positive(self.max_angle_span_rad, "max_angle_span_rad")
         require(self.min_samples >= 11, "min_samples", "at least 11 (ten parameters and a residual)")
         positive(self.max_condition, "max_condition")
+        check_delimiter(self.delimiter)
 
 
 @dataclass(frozen=True)

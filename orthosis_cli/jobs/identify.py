@@ -8,21 +8,50 @@ estimate the data hardly determine, then the estimates.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.errors import ConfigError
 from orthosis_cli.identify import ankle as ankle_id
 from orthosis_cli.identify import shank as shank_id
 from orthosis_cli.identify import thigh_torso as thigh_torso_id
 from orthosis_cli.identify.data import read_ankle, read_shank, read_thigh_torso
+from orthosis_cli.identify.lab_csv import CsvLayout
 from orthosis_cli.identify.params import PARAM_KINDS, AnkleParams, ShankParams, ThighTorsoParams, read_params
 from orthosis_cli.jobs import JobResult, Notify, quiet
 from orthosis_cli.plots.identify import ankle_figure, shank_figure, thigh_torso_figure
 
 #: a standard error above this share of the estimate means the data hardly determine it
 UNDETERMINED_RELATIVE_ERROR = 0.25
+
+
+@dataclass(frozen=True)
+class CsvOptions:
+    """The command line's ``--columns``, ``--units`` and ``--delimiter``: a CSV layout over the config's."""
+
+    columns: str | None = None
+    units: str | None = None
+    delimiter: str | None = None
+
+    def layout(self, cfg: Any, data: Path) -> CsvLayout:
+        """The layout to read ``data`` with: the config's ``columns``/``units``/``delimiter``, then these.
+
+        Parameters
+        ----------
+        cfg : dataclass
+            The identify command's config.
+        data : Path
+            The dataset; the options are refused for an HDF5 dataset, whose layout is fixed.
+        """
+        given = [
+            o for o, v in (("--columns", self.columns), ("--units", self.units), ("--delimiter", self.delimiter)) if v
+        ]
+        if given and Path(data).suffix.lower() not in (".csv", ".txt"):
+            raise ConfigError(f"{data}: {', '.join(given)} describe a CSV file; an HDF5 dataset is in SI units already")
+        return CsvLayout.of(cfg).with_options(self.columns, self.units, self.delimiter)
 
 
 def undetermined_warnings(params: dict[str, float], errors: dict[str, float]) -> list[str]:
@@ -78,6 +107,7 @@ def identify_ankle(
     plot: Path | None = None,
     overwrite: bool = False,
     notify: Notify = quiet,
+    csv: CsvOptions = CsvOptions(),
 ) -> JobResult:
     """Fit the ankle stiffness model (Eq. 8, six parameters) by nonlinear least squares.
 
@@ -97,10 +127,14 @@ def identify_ankle(
         Replace existing outputs.
     notify : callable
         Progress lines (stderr).
+    csv : CsvOptions
+        ``--columns``, ``--units`` and ``--delimiter`` of a CSV input.
     """
     cfg = load(ankle_id.AnkleIdentConfig, config, sets)
     artefacts.check_outputs(overwrite, out, plot)
-    d = read_ankle(data, max_angle_span_rad=cfg.max_angle_span_rad, min_points=cfg.min_points)
+    d = read_ankle(
+        data, max_angle_span_rad=cfg.max_angle_span_rad, min_points=cfg.min_points, layout=csv.layout(cfg, data)
+    )
     notify(f"fitting Eq. 8 to {d.angle.size} points of {data}")
     res = ankle_id.identify(d, cfg)
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[AnkleParams], [data, config], dump_yaml(cfg))
@@ -120,6 +154,7 @@ def identify_shank(
     plot: Path | None = None,
     overwrite: bool = False,
     notify: Notify = quiet,
+    csv: CsvOptions = CsvOptions(),
 ) -> JobResult:
     """Identify the shank pendulum (Eq. 9: m1 x1, inertia, ankle damping, q_r) by linear regression.
 
@@ -141,11 +176,15 @@ def identify_shank(
         Replace existing outputs.
     notify : callable
         Progress lines (stderr).
+    csv : CsvOptions
+        ``--columns``, ``--units`` and ``--delimiter`` of a CSV input.
     """
     cfg = load(shank_id.ShankIdentConfig, config, sets)
     artefacts.check_outputs(overwrite, out, plot)
     ankle_params = read_params(AnkleParams, ankle)
-    d = read_shank(data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples)
+    d = read_shank(
+        data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples, layout=csv.layout(cfg, data)
+    )
     notify(f"regressing Eq. 9 on {len(d.trials)} release trial(s) of {data}")
     res = shank_id.identify(d, ankle_params, cfg)
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ShankParams], [data, ankle, config], dump_yaml(cfg))
@@ -169,6 +208,7 @@ def identify_thigh_torso(
     plot: Path | None = None,
     overwrite: bool = False,
     notify: Notify = quiet,
+    csv: CsvOptions = CsvOptions(),
 ) -> JobResult:
     """Identify the thigh-torso double pendulum (Eq. 10: inertia, friction, bias) by linear regression.
 
@@ -188,10 +228,14 @@ def identify_thigh_torso(
         Replace existing outputs.
     notify : callable
         Progress lines (stderr).
+    csv : CsvOptions
+        ``--columns``, ``--units`` and ``--delimiter`` of a CSV input.
     """
     cfg = load(thigh_torso_id.ThighTorsoIdentConfig, config, sets)
     artefacts.check_outputs(overwrite, out, plot)
-    d = read_thigh_torso(data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples)
+    d = read_thigh_torso(
+        data, max_angle_span_rad=cfg.max_angle_span_rad, min_samples=cfg.min_samples, layout=csv.layout(cfg, data)
+    )
     notify(f"regressing Eq. 10 on {d.t.size} samples of {data}")
     res = thigh_torso_id.identify(d, cfg)
     prov = artefacts.Provenance.for_inputs(PARAM_KINDS[ThighTorsoParams], [data, config], dump_yaml(cfg))
