@@ -25,6 +25,7 @@ from orthosis_cli.cli import (
     synthesize,
     viability,
 )
+from orthosis_cli.cli.help import OrthosisCommand, OrthosisGroup
 from orthosis_cli.cli.options import GLOBAL
 
 app = typer.Typer(
@@ -32,7 +33,9 @@ app = typer.Typer(
     help="Identify, control, simulate and run a powered lower-limb orthosis (Laubscher et al. 2020).",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    add_completion=False,
+    # --install-completion / --show-completion: bash, zsh, fish (and PowerShell), detected or named
+    add_completion=True,
+    cls=OrthosisGroup,
 )
 
 
@@ -45,29 +48,29 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version and exit.")
+        bool, typer.Option("--version", "-V", callback=_version, is_eager=True, help="Show the version and exit.")
     ] = False,
     debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks for errors (all commands).")] = False,
 ) -> None:
     GLOBAL["debug"] = debug
 
 
-app.command("assemble")(assemble.main)
-app.command("analyze")(analyze.main)
-app.command("info")(info.main)
-app.command("identify-ankle")(identify_ankle.main)
-app.command("identify-shank")(identify_shank.main)
-app.command("identify-thigh-torso")(identify_thigh_torso.main)
-app.command("run-rig")(run_rig.main)
-app.command("rig-serve")(rig_serve.main)
-app.command("simulate")(simulate.main)
-app.command("viability")(viability.main)
-app.command("merge")(merge.main)
-app.command("synthesize")(synthesize.main)
-app.command("robustness")(robustness.main)
-app.command("report")(report.main)
-app.command("noise-sweep")(noise_sweep.main)
-app.command("examples")(examples.main)
+app.command("assemble", cls=OrthosisCommand)(assemble.main)
+app.command("analyze", cls=OrthosisCommand)(analyze.main)
+app.command("info", cls=OrthosisCommand)(info.main)
+app.command("identify-ankle", cls=OrthosisCommand)(identify_ankle.main)
+app.command("identify-shank", cls=OrthosisCommand)(identify_shank.main)
+app.command("identify-thigh-torso", cls=OrthosisCommand)(identify_thigh_torso.main)
+app.command("run-rig", cls=OrthosisCommand)(run_rig.main)
+app.command("rig-serve", cls=OrthosisCommand)(rig_serve.main)
+app.command("simulate", cls=OrthosisCommand)(simulate.main)
+app.command("viability", cls=OrthosisCommand)(viability.main)
+app.command("merge", cls=OrthosisCommand)(merge.main)
+app.command("synthesize", cls=OrthosisCommand)(synthesize.main)
+app.command("robustness", cls=OrthosisCommand)(robustness.main)
+app.command("report", cls=OrthosisCommand)(report.main)
+app.command("noise-sweep", cls=OrthosisCommand)(noise_sweep.main)
+app.command("examples", cls=OrthosisCommand)(examples.main)
 
 
 def main() -> None:

@@ -72,7 +72,7 @@ WorkersOpt = Annotated[
     Optional[int], typer.Option("--workers", "-j", min=1, help="Local worker processes (default: all cores).")
 ]
 DaskOpt = Annotated[
-    Optional[str], typer.Option("--dask", help="Address of a running Dask scheduler (tcp://host:port).")
+    Optional[str], typer.Option("--dask", metavar="ADDR", help="Address of a running Dask scheduler (tcp://host:port).")
 ]
 QuietOpt = Annotated[
     bool, typer.Option("--quiet", "-q", help="No progress on stderr (results, warnings and errors still show).")

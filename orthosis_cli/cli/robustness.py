@@ -46,7 +46,8 @@ def main(
         bool, typer.Option("--map", help="Also map P(viable) per cell over the model draws of criterion 2.")
     ] = False,
     shard: Annotated[
-        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+        Optional[str],
+        typer.Option("--shard", metavar="K/N", help="Compute only slice K of N (K/N, 1-based) for a job array."),
     ] = None,
     workers: WorkersOpt = None,
     dask: DaskOpt = None,

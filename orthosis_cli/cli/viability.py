@@ -40,7 +40,8 @@ def main(
     workers: WorkersOpt = None,
     dask: DaskOpt = None,
     shard: Annotated[
-        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+        Optional[str],
+        typer.Option("--shard", metavar="K/N", help="Compute only slice K of N (K/N, 1-based) for a job array."),
     ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted run from OUT.partial.h5.")] = False,
     json_: JsonOpt = False,

@@ -29,6 +29,53 @@ def quiet(_: str) -> None:
     """
 
 
+#: key suffix -> unit, longest first: the units of plain-text summaries come from the keys' names
+_UNITS = (
+    ("_nm_s_per_rad", "Nm s/rad"),
+    ("_nm_per_rad", "Nm/rad"),
+    ("_rad_per_s", "rad/s"),
+    ("_deg_s", "deg/s"),
+    ("_kg_m2", "kg m^2"),
+    ("_kg_m", "kg m"),
+    ("_nm", "Nm"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_hz", "Hz"),
+    ("_kg", "kg"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+
+
+def value_text(key: str, value: Any) -> str:
+    """A value of a summary as a person reads it: 4 significant figures and the unit its key names.
+
+    ``None`` (and NaN) is ``-``, a boolean ``yes``/``no``; lists are shown item by item.
+
+    Parameters
+    ----------
+    key : str
+        The summary's key (``peak_torque_nm``); its suffix gives the unit.
+    value : Any
+        The value.
+    """
+    unit = next((u for suffix, u in _UNITS if key.lower().endswith(suffix)), "")
+    text = _plain_number(value)
+    return f"{text} {unit}" if unit and text != "-" else text
+
+
+def _plain_number(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return "-" if value != value else f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_plain_number(v) for v in value) + "]"
+    return str(value)
+
+
 @dataclass
 class JobResult:
     """What a command prints and how it exits, once its work is done.

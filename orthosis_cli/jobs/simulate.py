@@ -10,7 +10,7 @@ from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
 from orthosis_cli.errors import ConfigError
-from orthosis_cli.jobs import JobResult
+from orthosis_cli.jobs import JobResult, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.plots.sim import trajectory_figure
 from orthosis_cli.sim.simulate import SimulateConfig, simulate, write_trajectory
@@ -71,6 +71,6 @@ def run(
         ref = simulate(m, make_controller(replace(spec, type="linearized-mbc"), m), cfg) if compare else None
         trajectory_figure(traj, plot, compare=ref, model_name=m.name)
     d = traj.metrics.as_dict()
-    lines = [f"{k:>30} = {v}" for k, v in d.items()]
+    lines = [f"{k:>30} = {value_text(k, v)}" for k, v in d.items()]
     lines.append(f"wrote {out}" + (f" and {plot}" if plot is not None else ""))
     return JobResult(summary=d, lines=lines)

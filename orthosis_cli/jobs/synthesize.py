@@ -21,7 +21,7 @@ from orthosis_cli.design.artefact import write_design
 from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.design.viability import DesignConfig, design
 from orthosis_cli.errors import ConfigError
-from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.jobs import JobResult, Notify, quiet, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
 from orthosis_cli.sim.screen import describe_counts
@@ -160,7 +160,7 @@ def run(
     summary["out"] = str(out_p)
     summary["yaml_out"] = str(yaml_p)
     lines = [f"J = {t.J:.4f}  (real {t.real_term:.4f}, imag {t.imag_term:.4f}, penalty {t.penalty:.4g})"]
-    lines += [f"  {name} = {v}" for name, v in res.gains_dict().items()]
+    lines += [f"  {name} = {value_text(name, v)}" for name, v in res.gains_dict().items()]
     lines.append(f"wrote {out_p} and {yaml_p}")
     return JobResult(summary=summary, lines=lines, notes=notes)
 
