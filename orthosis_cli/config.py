@@ -28,6 +28,9 @@ from orthosis_cli.resources import resolve
 
 T = TypeVar("T")
 
+#: field metadata of a limit whose null means "none": there ``inf`` (as people write "no limit") is null too
+NO_LIMIT = {"inf_is_null": True}
+
 _FLOAT_TAG = "tag:yaml.org,2002:float"
 # YAML 1.2's core-schema float, which PyYAML (YAML 1.1) lacks: 1e-3, 1E-3 and -2e+1 need no dot,
 # .5 and 5. are numbers; plus the bare inf and nan people type in --set.  Bounded at both ends so
@@ -367,7 +370,10 @@ def _build(cls: type[T], data: Mapping[str, Any], where: str) -> T:
     for name, f in fields.items():
         key = f"{prefix}{name}"
         if name in data:
-            kwargs[name] = _convert(data[name], hints[name], key)
+            value = data[name]
+            if f.metadata.get("inf_is_null") and isinstance(value, float) and value == math.inf:
+                value = None
+            kwargs[name] = _convert(value, hints[name], key)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise ConfigError(f"{key}: missing required key")
     try:

@@ -116,3 +116,12 @@ def test_every_yaml_reader_of_the_package_goes_through_the_one_loader() -> None:
             ):
                 offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
     assert [o.split(":")[0] for o in offenders] == ["orthosis_cli/config.py"], offenders
+
+
+def test_inf_is_no_limit_where_a_null_limit_means_none() -> None:
+    cfg = load(SimulateConfig, None, ["plant.torque_limit_nm=inf"])
+    assert cfg.plant.torque_limit_nm is None
+    assert load(SimulateConfig, None, ["plant.torque_limit_nm=17.2"]).plant.torque_limit_nm == 17.2
+    for text in ("-inf", "nan"):
+        with pytest.raises(ConfigError, match=r"plant\.torque_limit_nm: expected a finite number"):
+            load(SimulateConfig, None, [f"plant.torque_limit_nm={text}"])

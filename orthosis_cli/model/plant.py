@@ -20,13 +20,13 @@ a viability cell on it costs about 1/350 of ``solve_ivp`` on a scalar Python rig
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.config import positive
+from orthosis_cli.config import NO_LIMIT, positive
 from orthosis_cli.model.friction import FrictionTerms
 from orthosis_cli.model.model import Model
 from orthosis_cli.model.pendulum import as_array, solve3
@@ -43,7 +43,8 @@ class PlantOptions:
     viscous: bool = True
     coulomb: bool = True
     bias: bool = True
-    torque_limit_nm: float | None = None
+    #: null (or inf): no limit
+    torque_limit_nm: float | None = field(default=None, metadata=NO_LIMIT)
 
     def __post_init__(self) -> None:
         if self.torque_limit_nm is not None:

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import positive, require
+from orthosis_cli.config import NO_LIMIT, positive, require
 from orthosis_cli.control.multistart import StartResult
 from orthosis_cli.control.problems import Problem, controller_of
 from orthosis_cli.control.synthesis import ScreenFn
@@ -66,7 +66,8 @@ class ScreenConfig:
     thresholds: MetricThresholds = MetricThresholds()
     #: ZMP exits are accepted by default: with the pendulum's own 10.5 kg the paper's gains leave too
     accept: tuple[str, ...] = ("viable", "zmp_exit")
-    max_peak_torque_nm: float | None = None
+    #: null (or inf): no limit
+    max_peak_torque_nm: float | None = field(default=None, metadata=NO_LIMIT)
 
     def __post_init__(self) -> None:
         require(len(self.knee_deg) >= 1, "knee_deg", "needs at least one initial condition")
