@@ -30,8 +30,14 @@ from typing import Any
 import yaml
 
 from orthosis_cli._version import __version__
-from orthosis_cli.config import read_yaml
-from orthosis_cli.errors import ArtefactError, ConfigError, InputNotFoundError, OutputExistsError
+from orthosis_cli.config import parse_yaml, read_yaml
+from orthosis_cli.errors import (
+    ArtefactError,
+    ConfigError,
+    InputNotFoundError,
+    OutputExistsError,
+    OutputNotWritableError,
+)
 from orthosis_cli.resources import resolve
 
 SCHEMA_VERSION = 1
@@ -172,7 +178,32 @@ def check_output(path: str | Path, overwrite: bool, formats: Sequence[str] = (),
         raise OutputExistsError(f"{p}: output exists (pass --overwrite to replace it)")
     if not p.parent.exists():
         raise ConfigError(f"{p}: output folder {p.parent} does not exist")
+    check_writable(p)
     return p
+
+
+def check_writable(path: str | Path) -> None:
+    """Refuse an output that could not be written, before any work is done.
+
+    The folder is probed by creating (and removing) a file in it, which catches what permission
+    bits alone do not: an immutable folder, a read-only file system, and root's exemptions.  An
+    existing file must be writable too: replacing an immutable or read-only file is refused.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output to be written (its folder must exist).
+    """
+    p = Path(path)
+    folder = p.parent
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=folder)
+    except OSError as exc:
+        raise OutputNotWritableError(f"{p}: cannot write in the folder {folder} ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+    if p.exists() and not os.access(p, os.W_OK):
+        raise OutputNotWritableError(f"{p}: the existing output is read-only or immutable; cannot replace it")
 
 
 def check_outputs(
@@ -210,7 +241,10 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
         Allow replacing an existing file (checked before and again at the rename).
     """
     final = check_output(path, overwrite)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    except OSError as exc:  # the folder changed since the check
+        raise OutputNotWritableError(f"{final}: cannot write in the folder {final.parent} ({exc.strerror})") from None
     os.close(fd)
     tmp_path = Path(tmp)
     # mkstemp creates 0600; the output should get the permissions of any file the user creates
@@ -406,7 +440,7 @@ def read_body(path: str | Path, expected: str | Sequence[str], dataset: str) -> 
         if dataset not in fh:
             raise ArtefactError(f"{p}: {fh.attrs['kind']} artefact has no /{dataset} dataset")
         raw = fh[dataset][()]
-    data = yaml.safe_load(raw.decode() if isinstance(raw, bytes) else str(raw))
+    data = parse_yaml(raw.decode() if isinstance(raw, bytes) else str(raw))
     if not isinstance(data, dict):
         raise ArtefactError(f"{p}: /{dataset} does not hold a YAML mapping")
     return {k: v for k, v in data.items() if k not in ("kind", "schema_version", "provenance")}
@@ -432,8 +466,8 @@ def artefact_kind(path: str | Path) -> str | None:
 def describe(path: str | Path) -> dict[str, Any]:
     """Kind, schema version, provenance and contents of an artefact (for ``info``).
 
-    For HDF5 the contents are every dataset's shape and dtype and every group's attribute names;
-    for YAML they are the body's top-level keys.
+    For HDF5 the contents are every dataset's shape, dtype and attributes (units, names of codes,
+    columns...) and every group's attributes; for YAML they are the body's top-level keys.
 
     Parameters
     ----------
@@ -449,10 +483,11 @@ def describe(path: str | Path) -> dict[str, Any]:
             def visit(name: str, obj: Any) -> None:
                 import h5py
 
+                meta = {k: _plain(v) for k, v in obj.attrs.items()}
                 if isinstance(obj, h5py.Dataset):
-                    contents["/" + name] = {"shape": list(obj.shape), "dtype": str(obj.dtype)}
+                    contents["/" + name] = {"shape": list(obj.shape), "dtype": str(obj.dtype), "attributes": meta}
                 else:
-                    contents["/" + name + "/"] = {"attrs": sorted(obj.attrs.keys())}
+                    contents["/" + name + "/"] = {"attrs": sorted(obj.attrs.keys()), "attributes": meta}
 
             fh.visititems(visit)
         if "inputs" in attrs and isinstance(attrs["inputs"], str):

@@ -72,9 +72,103 @@ WorkersOpt = Annotated[
     Optional[int], typer.Option("--workers", "-j", min=1, help="Local worker processes (default: all cores).")
 ]
 DaskOpt = Annotated[
-    Optional[str], typer.Option("--dask", help="Address of a running Dask scheduler (tcp://host:port).")
+    Optional[str], typer.Option("--dask", metavar="ADDR", help="Address of a running Dask scheduler (tcp://host:port).")
+]
+QuietOpt = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress on stderr (results, warnings and errors still show).")
 ]
 PlotOpt = Annotated[Optional[Path], typer.Option("--plot", help="Also draw a figure to this PNG/PDF file.")]
+
+
+#: the rig's experiments (``orthosis_cli.rig.experiments.EXPERIMENTS``, kept here so that the help does not
+#: import the rig; a test keeps the two equal)
+EXPERIMENT_CHOICES = ("crouch-to-stand", "ankle-load", "shank-release", "thigh-torso-excitation")
+TRANSPORT_CHOICES = ("virtual", "slcan", "socketcan")
+
+
+def choices(names: tuple[str, ...]) -> dict[str, Any]:
+    """``typer.Option`` settings that show ``names`` in the help and complete them in the shell.
+
+    The value stays a plain string, checked by the command itself, so that a wrong one is the
+    usual one-line ``error:`` naming the option and the choices (click's own check prints a box).
+
+    Parameters
+    ----------
+    names : tuple of str
+        The accepted values.
+    """
+    return {"metavar": "<" + "|".join(names) + ">", "autocompletion": lambda: list(names)}
+
+
+ExperimentOpt = Annotated[
+    str,
+    typer.Option(
+        "--experiment",
+        "-e",
+        help="The experiment (or, for rig-serve, its fixture and pose).",
+        **choices(EXPERIMENT_CHOICES),
+    ),
+]
+TransportOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--transport",
+        "-t",
+        help="A shipped interface (default: virtual, the device in this process).",
+        **choices(TRANSPORT_CHOICES),
+    ),
+]
+InterfaceOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--interface",
+        metavar="NAME",
+        help="Any python-can interface instead: pcan, kvaser, vector, ixxat, gs_usb, udp_multicast... (docs/rig.md).",
+    ),
+]
+ChannelOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--channel",
+        metavar="CH",
+        help="The interface's channel: serial port or rig-serve pty (slcan), can0, PCAN_USBBUS1, 0 (kvaser)...",
+    ),
+]
+BitrateOpt = Annotated[
+    Optional[int],
+    typer.Option(
+        "--bitrate", metavar="N", min=1, help="CAN bit rate in bit/s, where the interface takes one (default 1000000)."
+    ),
+]
+BusOptionOpt = Annotated[
+    Optional[list[str]],
+    typer.Option(
+        "--bus-option",
+        metavar="KEY=VALUE",
+        help="A further python-can driver option, e.g. accept_virtual=true (repeatable).",
+    ),
+]
+
+ColumnsOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--columns",
+        metavar="QTY=COLUMN,...",
+        help="CSV: the lab's column of each quantity, e.g. t=Time,angle=Angle (config: columns).",
+    ),
+]
+UnitsOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--units",
+        metavar="QTY=UNIT,...",
+        help="CSV: each column's unit, e.g. t=ms,angle=deg,moment=Nmm (s|ms, rad|deg, Nm|Nmm|mNm; config: units).",
+    ),
+]
+DelimiterOpt = Annotated[
+    Optional[str],
+    typer.Option("--delimiter", metavar="<auto|,|;|tab|space>", help="CSV: the field separator (default: detected)."),
+]
 
 #: --debug given on the top-level command applies to all
 GLOBAL = {"debug": False}
@@ -101,6 +195,11 @@ def cli_errors(debug: bool) -> Iterator[None]:
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     except (typer.Exit, typer.Abort):
         raise
+    except PermissionError as exc:  # a file the checks before the work could not foresee: still the user's
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"error: {exc.filename or ''}: permission denied ({exc.strerror})", err=True)
+        raise typer.Exit(2) from None
     except Exception as exc:  # a bug: still one line unless debugging
         if debug:
             traceback.print_exc()
@@ -126,6 +225,16 @@ def _json_default(o: Any) -> Any:
 def progress(message: str) -> None:
     """A progress line on stderr (stdout is kept for results)."""
     typer.echo(message, err=True)
+
+
+def silent(message: str) -> None:
+    """``progress`` under ``--quiet``: nothing.
+
+    Parameters
+    ----------
+    message : str
+        The progress line, dropped.
+    """
 
 
 def finish(result: JobResult, json_: bool) -> None:

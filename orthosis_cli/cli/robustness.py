@@ -18,6 +18,7 @@ from orthosis_cli.cli.options import (
     OutOpt,
     OverwriteOpt,
     PlotOpt,
+    QuietOpt,
     SeedOpt,
     SetOpt,
     WorkersOpt,
@@ -45,20 +46,22 @@ def main(
         bool, typer.Option("--map", help="Also map P(viable) per cell over the model draws of criterion 2.")
     ] = False,
     shard: Annotated[
-        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+        Optional[str],
+        typer.Option("--shard", metavar="K/N", help="Compute only slice K of N (K/N, 1-based) for a job array."),
     ] = None,
     workers: WorkersOpt = None,
     dask: DaskOpt = None,
     plot: PlotOpt = None,
     overwrite: OverwriteOpt = False,
     json_: JsonOpt = False,
+    quiet: QuietOpt = False,
     debug: DebugOpt = False,
 ) -> None:
     """Score a controller under model error, identified uncertainty, noise, lag, delay, pushes and saturation."""
     with cli_errors(debug):
         from orthosis_cli.jobs import robustness
 
-        with ProgressBar("chunks") as bar:
+        with ProgressBar("robustness: chunks", quiet=quiet) as bar:
             res = robustness.run(
                 model,
                 controller,

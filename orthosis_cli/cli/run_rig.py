@@ -8,14 +8,21 @@ from typing import Annotated, Optional
 import typer
 
 from orthosis_cli.cli.options import (
+    BitrateOpt,
+    BusOptionOpt,
+    ChannelOpt,
     ConfigOpt,
     DebugOpt,
+    ExperimentOpt,
+    InterfaceOpt,
     JsonOpt,
     ModelOpt,
     OutOpt,
     OverwriteOpt,
     PlotOpt,
     SetOpt,
+    TransportOpt,
+    choices,
     cli_errors,
     finish,
     overrides,
@@ -23,10 +30,6 @@ from orthosis_cli.cli.options import (
     shipped,
 )
 
-ExperimentOpt = Annotated[
-    str,
-    typer.Option("--experiment", "-e", help="crouch-to-stand | ankle-load | shank-release | thigh-torso-excitation."),
-]
 TruthOpt = Annotated[
     Optional[Path],
     typer.Option(
@@ -43,11 +46,19 @@ def main(
         Optional[Path],
         typer.Option("--controller", callback=shipped, help="Controller gains artefact (crouch-to-stand)."),
     ] = None,
-    transport: Annotated[str, typer.Option("--transport", "-t", help="virtual | slcan | socketcan.")] = "virtual",
-    channel: Annotated[
-        Optional[str], typer.Option("--channel", help="slcan serial port / rig-serve pty, or socketcan interface.")
+    transport: TransportOpt = None,
+    interface: InterfaceOpt = None,
+    channel: ChannelOpt = None,
+    bitrate: BitrateOpt = None,
+    bus_option: BusOptionOpt = None,
+    trace: Annotated[
+        Optional[str],
+        typer.Option(
+            "--trace",
+            help="CAN trace beside --out: log (candump), asc (Vector) or none (default: the config's, log).",
+            **choices(("log", "asc", "none")),
+        ),
     ] = None,
-    bitrate: Annotated[int, typer.Option("--bitrate", help="CAN bit rate (slcan).")] = 1_000_000,
     config: ConfigOpt = None,
     truth: TruthOpt = None,
     set_: SetOpt = None,
@@ -62,7 +73,11 @@ def main(
     --plot draws Fig. 13/14 (crouch-to-stand) or Fig. 4/5/7 (the identification datasets).
     """
     with cli_errors(debug):
+        from orthosis_cli.config import check_choice
         from orthosis_cli.jobs import run_rig
+
+        if trace is not None:
+            check_choice("--trace", trace, ("log", "asc", "none"))
 
         res = run_rig.run(
             model,
@@ -70,11 +85,13 @@ def main(
             out,
             controller,
             transport=transport,
+            interface=interface,
             channel=channel,
             bitrate=bitrate,
+            bus_options=overrides(bus_option),
             config=config,
             truth=truth,
-            sets=overrides(set_),
+            sets=overrides(set_) + ([f"trace={trace}"] if trace is not None else []),
             seed=seed,
             plot=plot,
             overwrite=overwrite,

@@ -33,6 +33,7 @@ from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, non_negative, positive, require
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ShankData
+from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
 from orthosis_cli.identify.params import AnkleParams, ShankParams
 from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
@@ -56,7 +57,8 @@ class ShankIdentConfig:
     #: samples dropped at both ends of each fitted segment (the spline's natural end conditions)
     edge_trim_s: float = 0.01
     #: hold m1 x1 at this value (kg m, e.g. weighed and balanced separately) instead of estimating it;
-    #: null = estimate it from the releases as Eq. 9 does (poorly determined: see docs/identification.md)
+    #: null = estimate it from the releases as Eq. 9 does (poorly determined: see docs/identification.md);
+    #: an estimate <= 0 is then refused (exit 7) with this key named
     mass_moment_kg_m: float | None = None
     #: q_r - pi/2 in rad; null = search for the value that minimises the residual
     damping_threshold_rad: float | None = None
@@ -68,6 +70,10 @@ class ShankIdentConfig:
     min_samples: int = 50
     #: refuse a regressor (unit-norm columns) worse conditioned than this
     max_condition: float = 1.0e4
+    #: a lab's CSV: the column of each quantity, its unit, the delimiter (docs/identification.md)
+    columns: CsvColumns = CsvColumns()
+    units: CsvUnits = CsvUnits()
+    delimiter: str = "auto"
 
     def __post_init__(self) -> None:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
@@ -80,6 +86,7 @@ class ShankIdentConfig:
         positive(self.max_angle_span_rad, "max_angle_span_rad")
         require(self.min_samples >= 5, "min_samples", "at least 5")
         positive(self.max_condition, "max_condition")
+        check_delimiter(self.delimiter)
         if self.mass_moment_kg_m is not None:
             require(math.isfinite(self.mass_moment_kg_m), "mass_moment_kg_m", "must be a finite number or null")
 
@@ -223,6 +230,14 @@ def identify(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig = ShankI
             solve(float(grid[0]))  # raises the conditioning error with its message
         thr = float(grid[int(np.argmin(rms))])
     fit = solve(thr)
+    if held is None and not fit.phi[0] > 0:
+        # the shank's centre of mass lies above the ankle: m1 x1 > 0.  Release data hardly determine
+        # it (docs/identification.md), so a sign error here is the data's limit, not the device's
+        raise DataError(
+            f"{data.source}: m1 x1 estimated at {fit.phi[0]:.3g} kg m, unphysical (must be > 0); release data "
+            "hardly determine it: hold a measured value with mass_moment_kg_m in the config "
+            "(or --set mass_moment_kg_m=VALUE; the paper's Table 4 gives 0.00415)"
+        )
     phi = fit.phi if held is None else np.concatenate([[held], fit.phi])
     se = fit.standard_errors if held is None else np.concatenate([[0.0], fit.standard_errors])
     params = physical(

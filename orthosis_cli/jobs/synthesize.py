@@ -21,7 +21,7 @@ from orthosis_cli.design.artefact import write_design
 from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.design.viability import DesignConfig, design
 from orthosis_cli.errors import ConfigError
-from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.jobs import JobResult, Notify, quiet, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
 from orthosis_cli.sim.screen import describe_counts
@@ -149,12 +149,18 @@ def run(
             f"{'' if sc['chosen']['passed'] else ' (fails the screen)'}; "
             f"lowest J {low['J']:.4f} (start {low['start']}): {', '.join(low['outcomes'])}",
         ]
+        if not sc["chosen"]["passed"]:
+            # only an unscreened rule, which the user chose by name, can keep a start that fails
+            notes.append(
+                f"warning: the chosen gains fail the screen; kept because selection: {cfg.selection} was "
+                "chosen (selection: lowest-J-screened keeps only a start that passes)"
+            )
     summary = res.summary()
     summary["objective"] = "pole-placement"
     summary["out"] = str(out_p)
     summary["yaml_out"] = str(yaml_p)
     lines = [f"J = {t.J:.4f}  (real {t.real_term:.4f}, imag {t.imag_term:.4f}, penalty {t.penalty:.4g})"]
-    lines += [f"  {name} = {v}" for name, v in res.gains_dict().items()]
+    lines += [f"  {name} = {value_text(name, v)}" for name, v in res.gains_dict().items()]
     lines.append(f"wrote {out_p} and {yaml_p}")
     return JobResult(summary=summary, lines=lines, notes=notes)
 

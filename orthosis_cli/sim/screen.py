@@ -12,6 +12,7 @@ then chooses among the starts that pass.  It is handed to
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import positive, require
+from orthosis_cli.config import NO_LIMIT, positive, require
 from orthosis_cli.control.multistart import StartResult
 from orthosis_cli.control.problems import Problem, controller_of
 from orthosis_cli.control.synthesis import ScreenFn
@@ -65,7 +66,8 @@ class ScreenConfig:
     thresholds: MetricThresholds = MetricThresholds()
     #: ZMP exits are accepted by default: with the pendulum's own 10.5 kg the paper's gains leave too
     accept: tuple[str, ...] = ("viable", "zmp_exit")
-    max_peak_torque_nm: float | None = None
+    #: null (or inf): no limit
+    max_peak_torque_nm: float | None = field(default=None, metadata=NO_LIMIT)
 
     def __post_init__(self) -> None:
         require(len(self.knee_deg) >= 1, "knee_deg", "needs at least one initial condition")
@@ -185,6 +187,11 @@ class ScreenResult:
         scr.attrs["accept"] = ",".join(sc.accept)
         for name in ("outcome", "peak_torque_nm", "settling_time_s", "zmp_min_m", "zmp_max_m", "passed"):
             scr[name] = getattr(self, name)
+        # the codes' names on the coded array itself, as viability's /outcome carries them
+        scr["outcome"].attrs["names"] = json.dumps(list(SCREEN_OUTCOMES))
+        scr["outcome"].attrs["not_screened"] = NOT_SCREENED
+        for name, unit in (("peak_torque_nm", "Nm"), ("settling_time_s", "s"), ("zmp_min_m", "m"), ("zmp_max_m", "m")):
+            scr[name].attrs["units"] = unit
 
 
 def describe_counts(counts: dict[str, int]) -> str:

@@ -298,11 +298,14 @@ def run(
 
     out = Path(out)
     part = partial_path(out)
-    if out.exists() and not overwrite:
-        raise OutputExistsError(f"{out}: output exists (pass --overwrite to replace it)")
-    if not out.parent.exists():
-        raise ConfigError(f"{out}: output folder {out.parent} does not exist")
+    artefacts.check_output(out, overwrite)  # exists, folder, writable: before any chunk runs
     ident = RunIdentity.of(model, controller_yaml, cfg)
+    if not shard_chunks(ident.n_chunks, shard):
+        # an empty shard would write a map of nothing and report 0% of every outcome
+        raise ConfigError(
+            f"--shard {shard[0]}/{shard[1]}: this map has only {ident.n_chunks} chunks "
+            f"(chunk_cells {cfg.chunk_cells}); no work for this shard"
+        )
     if part.exists() and not resume:
         if not overwrite:
             raise OutputExistsError(
