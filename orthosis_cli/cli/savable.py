@@ -36,7 +36,7 @@ def main(
     workers: WorkersOpt = None,
     dask: DaskOpt = None,
     shard: Annotated[
-        Optional[str], typer.Option("--shard", help="Compute only slice K of N (K/N, 1-based) for a job array.")
+        Optional[str], typer.Option("--shard", metavar="K/N", help="Compute only slice K of N (K/N, 1-based) for a job array.")
     ] = None,
     json_: JsonOpt = False,
     plot: PlotOpt = None,

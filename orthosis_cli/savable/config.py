@@ -34,8 +34,8 @@ class CollocationConfig:
     slow.  Torques are piecewise linear between the boundaries (continuous, as a feedback law's are).
     """
 
-    intervals: int = 60
-    degree: int = 3
+    intervals: int = 40
+    degree: int = 4
     scheme: str = "radau"
     first_interval_s: float | None = 0.005
 
@@ -141,7 +141,7 @@ class SavableConfig:
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     replay: ReplayConfig = field(default_factory=ReplayConfig)
-    chunk_cells: int = 11
+    chunk_cells: int = 13
 
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
