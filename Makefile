@@ -151,6 +151,16 @@ reproduce: $(STAMP)
 	    --out $(OUT)/nofoot_synth_$$t.h5 --overwrite --json > $(OUT)/nofoot_synth_$$t.json 2> $(OUT)/nofoot_synth_$$t.err; \
 	  echo $$? > $(OUT)/nofoot_synth_$$t.rc; \
 	done
+	# Appendix 2's MBC gains recovered inside Eq. 22's rounding, Eq. 25 tested for LQR weights, and the
+	# recovered gains run beside Eq. 22's (about 13 s)
+	$(ORTHOSIS) recover-gains --model $(PAPER_MODEL) --config configs/paper/recover_mbc.yaml \
+	  --out $(OUT)/mbc_appendix2.yaml --overwrite --json > $(OUT)/recover_mbc.json
+	$(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller configs/paper/mbc_appendix2.yaml --set friction_mode=paper \
+	  --json > $(OUT)/analyze_mbc_appendix2.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/mbc_appendix2.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_mbc_appendix2.h5 --overwrite --json > $(OUT)/sim_mbc_appendix2.json
+	$(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/mbc_appendix2.yaml --config configs/paper/viability.yaml \
+	  --out $(OUT)/viability_mbc_appendix2.h5 --overwrite --json > $(OUT)/viability_mbc_appendix2.json
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
 	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite

@@ -17,6 +17,7 @@ from orthosis_cli.cli import (
     info,
     merge,
     noise_sweep,
+    recover_gains,
     report,
     rig_serve,
     robustness,
@@ -65,6 +66,7 @@ app.command("viability")(viability.main)
 app.command("merge")(merge.main)
 app.command("synthesize")(synthesize.main)
 app.command("robustness")(robustness.main)
+app.command("recover-gains")(recover_gains.main)
 app.command("report")(report.main)
 app.command("noise-sweep")(noise_sweep.main)
 app.command("examples")(examples.main)

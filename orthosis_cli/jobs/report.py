@@ -602,6 +602,13 @@ def robustness_figures(out: Path) -> None:
             robust_map_figure(a.map["knee_deg"], a.map["hip_deg"], a.map["p_viable"], out / f"robust_map_{n}.png", n)
 
 
+def _issue15_sections(results: Path) -> list[str]:
+    """Every printed number beside its reproduction, Appendix 2's gains, the ZMP hypotheses and Sect. 5."""
+    from orthosis_cli.jobs import paper_numbers, recover
+
+    return recover.section(results) + paper_numbers.section(results)
+
+
 def markdown(results: Path) -> str:
     """The whole report for the artefacts in ``results`` (what ``make reproduce`` wrote).
 
@@ -621,6 +628,7 @@ def markdown(results: Path) -> str:
     lines += section_design(results)
     lines += section_robustness(results)
     lines += section_variants(results)
+    lines += _issue15_sections(results)
     return "\n".join(lines) + "\n"
 
 
