@@ -19,7 +19,7 @@ Getters (``get:`` and their ``args:``):
 ``eigenvalue``     an eigenvalue of an ``analyze`` JSON, sorted by real part: ``index``, ``part``
 ``recovered``      a gain of the central member recovered from Appendix 2 (``recover_mbc.json``)
 ``nullspace``      Appendix 1's velocity ratios: ``which`` 2 or 3; ``model`` (default the assembled one)
-``result``         a field of a result JSON: ``file``, ``path`` (dots)
+``result``         a field of a result JSON: ``file``, ``path`` (dots); a settling time of null is infinite
 ``map``            a statistic of a viability map: ``file``, ``stat`` (percent of cells, or the peak torque in Nm)
 ``config``         a value of a shipped config: ``name`` (``paper:viability``), ``path``, ``index``
 ``balanced_ankle`` the ankle angle that balances a crouch (Eq. 21): ``knee_deg``, ``hip_deg``
@@ -238,7 +238,10 @@ def _dig(d: Any, path: str) -> Any:
 
 
 def _result(r: _Results, a: dict[str, Any]) -> float | None:
-    v = _dig(r.json(a["file"]), a["path"])
+    d = r.json(a["file"])
+    v = _dig(d, a["path"])
+    if v is None and d is not None and a["path"].endswith("settling_time_s"):
+        return math.inf  # the run ended before settling: a result, not a missing artefact
     return None if v is None else float(v)
 
 
@@ -399,6 +402,8 @@ def fmt(v: float | None) -> str:
     """
     if v is None:
         return "-"
+    if math.isinf(v):
+        return "never (not within the run)"
     if v == 0:
         return "0"
     return f"{v:.5g}"
