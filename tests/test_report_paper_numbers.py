@@ -59,7 +59,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
         _run(["viability", "--model", model, "--controller", P / f"{c}.yaml", "--config", P / "viability.yaml",
               "--set", "grid.knee_points=2", "--set", "grid.hip_points=2", "--set", "duration_s=1.0",
               "--out", r / f"viability_{c}.h5", "--json"], r / f"viability_{c}.json")  # fmt: skip
-    for name, ident in (("ankle", "identify-ankle"), ("shank", "identify-shank"), ("thigh_torso", "identify-thigh-torso")):
+    identify = (("ankle", "identify-ankle"), ("shank", "identify-shank"), ("thigh_torso", "identify-thigh-torso"))
+    for name, ident in identify:
         data = {"ankle": "ankle_load", "shank": "shank_release", "thigh_torso": "thigh_torso_excitation"}[name]
         extra = ["--ankle", r / "ankle.h5"] if name == "shank" else []
         _run([ident, "--data", ROOT / "datasets" / f"{data}.h5", *extra, "--config",
