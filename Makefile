@@ -33,6 +33,18 @@ PAPER_MODEL := configs/paper/model.yaml
 COMPARED := paper_mbc paper_lqr synth_mbc synth_lqr design_mbc design_lqr
 # Sect. 6's future-work controllers (configs/paper), and the pole-placement starts without the foot spring
 VARIANTS := mbc_integral lqr_integral mbc_third
+# Sect. 4.2's ZMP claim against the hypotheses of docs/zmp_hypotheses.md: viability options, none a
+# default (orthosis_cli/jobs/zmp_hypotheses.py lists the same; tests/test_zmp_hypotheses.py checks that)
+ZMP_HYP := base a b c d e1 e2 ac bc
+ZMP_SETS_base :=
+ZMP_SETS_a := --set judging.stop_at_first_failure=true
+ZMP_SETS_b := --set plant.knee_stop.enabled=true
+ZMP_SETS_c := --set judging.zmp_supported_mass_kg=24
+ZMP_SETS_d := --set judging.zmp_min_vertical_force_n=60
+ZMP_SETS_e1 := --set duration_s=2.0
+ZMP_SETS_e2 := --set grid.knee_deg=[-60.0,0.0] --set grid.hip_deg=[-20.0,80.0]
+ZMP_SETS_ac := --set judging.stop_at_first_failure=true --set judging.zmp_supported_mass_kg=24
+ZMP_SETS_bc := --set plant.knee_stop.enabled=true --set judging.zmp_supported_mass_kg=24
 NOFOOT_STARTS ?= 30
 NOFOOT_BUDGET ?= 5000
 
@@ -161,6 +173,10 @@ reproduce: $(STAMP)
 	  --out $(OUT)/sim_mbc_appendix2.h5 --overwrite --json > $(OUT)/sim_mbc_appendix2.json
 	$(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/mbc_appendix2.yaml --config configs/paper/viability.yaml \
 	  --out $(OUT)/viability_mbc_appendix2.h5 --overwrite --json > $(OUT)/viability_mbc_appendix2.json
+	# the ZMP claim of Sect. 4.2: each hypothesis's maps for both paper controllers (18 maps, about 25 s)
+	$(foreach h,$(ZMP_HYP),$(foreach c,mbc lqr,$(ORTHOSIS) viability --model $(OUT)/model.h5 \
+	  --controller configs/paper/$(c).yaml --config configs/paper/viability.yaml $(ZMP_SETS_$(h)) \
+	  --out $(OUT)/zmp_$(h)_$(c).h5 --overwrite --json > $(OUT)/zmp_$(h)_$(c).json &&)) true
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
 	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite

@@ -13,7 +13,7 @@ from orthosis_cli.control.controllers import load_controller
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.pendulum import weighted_com_acceleration
-from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.model.plant import KneeStop, Plant, PlantOptions
 from orthosis_cli.sim import integrate, kernel
 
 CONTROLLERS = ("mbc", "mbc_linearized", "lqr", "passive")
@@ -22,6 +22,8 @@ PLANTS = {
     "saturated": PlantOptions(torque_limit_nm=8.0),
     "frictionless": PlantOptions.frictionless(),
     "no_foot": PlantOptions(ankle_stiffness=False, bias=False),
+    # engaged at about half the random states (knee beyond 0 deg), with its damping
+    "knee_stop": PlantOptions(knee_stop=KneeStop(enabled=True, angle_deg=0.0, stiffness_nm_per_rad=300.0)),
 }
 
 

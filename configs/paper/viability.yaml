@@ -16,6 +16,9 @@ plant:
   coulomb: true
   bias: true
   torque_limit_nm: null
+  # a mechanical knee stop beyond angle_deg (hyperextension positive): hypothesis (b) of the ZMP claim
+  # (docs/zmp_hypotheses.md); the paper's model has none
+  knee_stop: {enabled: false, angle_deg: 3.0, stiffness_nm_per_rad: 2000.0, damping_nm_s_per_rad: 20.0}
 thresholds:
   settle_band_deg: 2.0
   hyperextension_deg: 2.0
@@ -30,3 +33,10 @@ engine:
   rest_margin_deg: 0.5
   rest_torque_margin_nm: 0.1
 chunk_cells: 64
+# How failures are judged; each option is one hypothesis for the paper's ZMP claim (docs/zmp_hypotheses.md),
+# none a default: (a) stop a cell at its first failure, (c) the mass the feet carry in the ZMP (null: the
+# model's), (d) judge the ZMP only while the feet's vertical reaction exceeds this many newtons.
+judging:
+  stop_at_first_failure: false
+  zmp_supported_mass_kg: null
+  zmp_min_vertical_force_n: null

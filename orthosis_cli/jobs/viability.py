@@ -74,7 +74,9 @@ def run(
     """
     cfg = load(vb.ViabilityConfig, config, sets)
     sh = vs.parse_shard(shard)
-    m = load_model(model, model_sets)
+    mass = cfg.judging.zmp_supported_mass_kg
+    # hypothesis (c) of the ZMP claim: the mass the feet carry, as the model's own assumption
+    m = load_model(model, [*model_sets, *([f"assumptions.supported_mass_kg={mass}"] if mass is not None else [])])
     spec = read_spec(controller)
     ctl = make_controller(spec, m)
     spec_yaml = dump_yaml(spec_to_mapping(spec))

@@ -20,18 +20,52 @@ a viability cell on it costs about 1/350 of ``solve_ivp`` on a scalar Python rig
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.config import positive
+from orthosis_cli.config import non_negative, positive
 from orthosis_cli.model.friction import FrictionTerms
 from orthosis_cli.model.model import Model
 from orthosis_cli.model.pendulum import as_array, solve3
 
 Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class KneeStop:
+    r"""A mechanical stop of the knee (off by default; the paper's model has none).
+
+    Beyond ``angle_deg`` (knee from straight, hyperextension positive) a one-sided spring-damper pushes back:
+    :math:`\tau = -\max(0, k\,(q_2 - q_s) + c\,\dot q_2)`.  Pediatric orthoses carry such a stop; it tests
+    whether the paper's simulation had one (hypothesis (b) of the ZMP claim, docs/zmp_hypotheses.md).
+    """
+
+    enabled: bool = False
+    angle_deg: float = 3.0
+    stiffness_nm_per_rad: float = 2000.0
+    damping_nm_s_per_rad: float = 20.0
+
+    def __post_init__(self) -> None:
+        positive(self.stiffness_nm_per_rad, "stiffness_nm_per_rad")
+        non_negative(self.damping_nm_s_per_rad, "damping_nm_s_per_rad")
+
+    def torque(self, q2: ArrayLike, qd2: ArrayLike) -> Array:
+        """The stop's torque on the knee (Nm), zero when disabled or not engaged.
+
+        Parameters
+        ----------
+        q2, qd2 : array_like
+            Knee angle (rad, hyperextension positive) and velocity (rad/s).
+        """
+        q, qd = as_array(q2), as_array(qd2)
+        if not self.enabled:
+            return np.zeros_like(q)
+        pen = q - np.radians(self.angle_deg)
+        f = np.maximum(self.stiffness_nm_per_rad * pen + self.damping_nm_s_per_rad * qd, 0.0)
+        return np.where(pen > 0, -f, 0.0)
 
 
 @dataclass(frozen=True)
@@ -44,6 +78,7 @@ class PlantOptions:
     coulomb: bool = True
     bias: bool = True
     torque_limit_nm: float | None = None
+    knee_stop: KneeStop = field(default_factory=KneeStop)
 
     def __post_init__(self) -> None:
         if self.torque_limit_nm is not None:
@@ -135,7 +170,12 @@ class Plant:
             Commanded knee and hip torques [u_2, u_3], Nm, shape (..., 2).
         """
         m = self.model
-        return self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
+        r = self.applied_torques(q, qd, u_act) - self.friction(q, qd) - m.coriolis(q, qd) - m.gravity(q)
+        if self.options.knee_stop.enabled:
+            qa, qda = as_array(q), as_array(qd)
+            r = r.copy()
+            r[..., 1] += self.options.knee_stop.torque(qa[..., 1], qda[..., 1])
+        return r
 
     def accel(self, q: ArrayLike, qd: ArrayLike, u_act: ArrayLike) -> Array:
         """Joint accelerations (rad/s^2, shape (..., 3)) for state (q, qd) and actuator torques [u_2, u_3].

@@ -28,7 +28,8 @@
 #define P_H 34
 #define P_HEEL 35
 #define P_TOE 36
-#define N_PLANT 37
+#define P_KSTOP 37 /* 3: knee stop angle (rad), stiffness (Nm/rad; 0: no stop), damping (Nm s/rad) */
+#define N_PLANT 40
 
 /* -- the controller vector ---------------------------------------------------------------------------- */
 #define CTRL_PASSIVE 0
@@ -73,7 +74,8 @@
 #define S_REST_TORQUE 8
 #define S_STOP_AT_FAILURE 9
 #define S_FAIL_TORQUE 10 /* an applied torque above this counts as a failure (inf: none) */
-#define N_SETTINGS 11
+#define S_ZMP_MIN_FZ 11  /* the ZMP is judged only while the vertical reaction exceeds this (N; -inf: always) */
+#define N_SETTINGS 12
 
 /* -- the result row of okr_run_cells, and the recorded row of okr_run_trajectory --------------------- */
 #define N_FIELDS 13
@@ -83,12 +85,12 @@
 static const int64_t LAYOUT[] = {
     P_PHI,    P_L1,       P_L2,        P_G,          P_ANKLE,       P_FR,          P_QR,
     P_QR_W,   P_SGN_W,    P_FLAGS,     P_LIMIT,      P_MASS,        P_H,           P_HEEL,
-    P_TOE,    N_PLANT,    CTRL_PASSIVE, CTRL_MBC,    CTRL_LINEAR,   C_CODE,        C_GAINS,
+    P_TOE,    P_KSTOP,    N_PLANT,    CTRL_PASSIVE, CTRL_MBC,    CTRL_LINEAR,   C_CODE,        C_GAINS,
     C_PHI,    C_L1,       C_L2,        C_G,          C_KI,          C_ILIM,        C_ULIM,
     C_KNU,    C_FOOT_IN_MOMENTUM, C_ANKLE, N_CTRL,   MAX_PUSHES,    R_SEED,        R_NOISE_Q,
     R_NOISE_QD, R_NOISE_U, R_LAG,      R_DELAY,      R_NPUSH,       R_PUSH,        N_PERT,
     DELAY_RING, S_DT,     S_STEPS,     S_BAND,       S_DESTAB,      S_HYPER,       S_EARLY,
-    S_REST_SPEED, S_REST_MARGIN, S_REST_TORQUE, S_STOP_AT_FAILURE, S_FAIL_TORQUE, N_SETTINGS, N_FIELDS, N_REC,
+    S_REST_SPEED, S_REST_MARGIN, S_REST_TORQUE, S_STOP_AT_FAILURE, S_FAIL_TORQUE, S_ZMP_MIN_FZ, N_SETTINGS, N_FIELDS, N_REC,
 };
 
 int64_t okr_layout(int64_t *out, int64_t n) {
@@ -214,7 +216,7 @@ void okr_eval_batch(int64_t n, const double *X, const double *p, const double *c
         vd_w1 u2, u3, ext[3] = {{0.0}, {0.0}, {0.0}}, zmp, Lm;
         control_w1(x, &t, z, &L, &u2, &u3);
         Accel_w1 a = accel_w1(x, &t, L.p, u2, u3, ext);
-        zmp_momentum_w1(x, &t, L.p, &a, &zmp, &Lm);
+        zmp_momentum_w1(x, &t, L.p, &a, &zmp, &Lm, 0);
         double *o = out + 8 * i;
         o[0] = a.a1[0];
         o[1] = a.a2[0];
@@ -251,7 +253,7 @@ static inline void held_deriv(const double *xin, const Lanes_w1 *L, double u2, d
     }
     if (out8) {
         vd_w1 zmp, Lm;
-        zmp_momentum_w1(x, &t, L->p, &a, &zmp, &Lm);
+        zmp_momentum_w1(x, &t, L->p, &a, &zmp, &Lm, 0);
         out8[0] = a.a1[0];
         out8[1] = a.a2[0];
         out8[2] = a.a3[0];

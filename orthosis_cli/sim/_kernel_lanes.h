@@ -186,7 +186,11 @@ static inline FN(Accel) FN(accel)(const VD *x, const FN(Trig) * t, const VD *p, 
     VD M22 = p4 + 2.0 * m23 + p6;
     VD M12 = m12 + m13 + p4 + 2.0 * m23 + p6;
     VD M11 = p2 + p4 + p6 + 2.0 * (m12 + m13 + m23);
-    VD b0 = u1 - f1 - H1 - G1 + ext[0], b1 = u2 - f2 - H2 - G2 + ext[1], b2 = u3 - f3 - H3 - G3 + ext[2];
+    /* the knee's mechanical stop (plant.knee_stop): a one-sided spring-damper beyond its angle */
+    VD pen = x[1] - p[P_KSTOP];
+    VD fstop = FN(vmax)(p[P_KSTOP + 1] * pen + p[P_KSTOP + 2] * d2, zero);
+    VD kstop = FN(sel)((pen > 0.0) & (p[P_KSTOP + 1] > 0.0), -fstop, zero);
+    VD b0 = u1 - f1 - H1 - G1 + ext[0], b1 = u2 - f2 - H2 - G2 + ext[1] + kstop, b2 = u3 - f3 - H3 - G3 + ext[2];
     /* closed-form symmetric solve (pendulum.solve3) */
     VD A = M22 * M33 - M23 * M23, B = M13 * M23 - M12 * M33, C = M12 * M23 - M13 * M22;
     VD D = M11 * M33 - M13 * M13, E = M12 * M13 - M11 * M23, F = M11 * M22 - M12 * M12;
@@ -202,7 +206,7 @@ static inline FN(Accel) FN(accel)(const VD *x, const FN(Trig) * t, const VD *p, 
 
 /* ZMP (Model.zmp, m, anterior-positive) and L (Eq. 13) of the plant at state x with accelerations a */
 static inline void FN(zmp_momentum)(const VD *x, const FN(Trig) * t, const VD *p, const FN(Accel) * a, VD *zmp,
-                                    VD *Lout) {
+                                    VD *Lout, VD *Fz) {
     VD p1 = p[P_PHI], p2 = p[P_PHI + 1], p3 = p[P_PHI + 2];
     VD p4 = p[P_PHI + 3], p5 = p[P_PHI + 4], p6 = p[P_PHI + 5];
     VD l1 = p[P_L1], l2 = p[P_L2], g = p[P_G];
@@ -227,6 +231,7 @@ static inline void FN(zmp_momentum)(const VD *x, const FN(Trig) * t, const VD *p
             p5 * (t->c123 * wd3 - t->s123 * w3 * w3);
     *zmp = -(tau - p[P_H] * ax) / (ay + p[P_MASS] * g);
     *Lout = Lm;
+    if (Fz) *Fz = ay + p[P_MASS] * g; /* the vertical reaction of the ground on the feet (N) */
 }
 
 /* external joint torques of the pushes at time t: pulse i acts on joint r[R_PUSH+4i] with amplitude
@@ -382,6 +387,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
     int early_stop = s[S_EARLY] != 0.0, stop_at_failure = s[S_STOP_AT_FAILURE] != 0.0;
     double rest_speed = s[S_REST_SPEED], rest_margin = s[S_REST_MARGIN], rest_torque = s[S_REST_TORQUE];
     double fail_torque = s[S_FAIL_TORQUE];
+    double zmp_min_fz = s[S_ZMP_MIN_FZ];
     double h2 = 0.5 * dt;
     static __thread FN(Block) B; /* per thread: the delay ring is large */
     int delayed = 0, noisy = 0, lagged = 0, pushed = 0, integrating = 0, can_rest[W];
@@ -438,8 +444,8 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
         VD cmd[2];
         FN(Accel) a =
             FN(stage)(&B, L, x, z, step, 0.0, dt, delayed, noisy, lagged, pushed, integrating, k1, kz1, &t, cmd);
-        VD zmp, Lm;
-        FN(zmp_momentum)(x, &t, L->p, &a, &zmp, &Lm);
+        VD zmp, Lm, Fz;
+        FN(zmp_momentum)(x, &t, L->p, &a, &zmp, &Lm, &Fz);
         if (delayed) {
             int64_t slot = step % DELAY_RING;
             for (int j = 0; j < 6; j++) {
@@ -475,7 +481,8 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
             if (dev > maxdev[l]) maxdev[l] = dev;
             if (zl < zmin[l]) zmin[l] = zl;
             if (zl > zmax[l]) zmax[l] = zl;
-            int inside = zl >= heel && zl <= toe;
+            /* with a threshold on the vertical reaction, an unloaded foot's ZMP is not judged */
+            int inside = (zl >= heel && zl <= toe) || Fz[l] < zmp_min_fz;
             if (!inside) nout[l]++;
             if (dev > band) last_out[l] = step;
             ns[l]++;

@@ -78,11 +78,11 @@ for _f in (
 #: the names of the C file's layout constants, in the order of its LAYOUT table
 LAYOUT_NAMES = (
     "P_PHI", "P_L1", "P_L2", "P_G", "P_ANKLE", "P_FR", "P_QR", "P_QR_W", "P_SGN_W", "P_FLAGS", "P_LIMIT", "P_MASS",
-    "P_H", "P_HEEL", "P_TOE", "N_PLANT", "CTRL_PASSIVE", "CTRL_MBC", "CTRL_LINEAR", "C_CODE", "C_GAINS", "C_PHI",
-    "C_L1", "C_L2", "C_G", "C_KI", "C_ILIM", "C_ULIM", "C_KNU", "C_FOOT_IN_MOMENTUM", "C_ANKLE", "N_CTRL",
+    "P_H", "P_HEEL", "P_TOE", "P_KSTOP", "N_PLANT", "CTRL_PASSIVE", "CTRL_MBC", "CTRL_LINEAR", "C_CODE", "C_GAINS",
+    "C_PHI", "C_L1", "C_L2", "C_G", "C_KI", "C_ILIM", "C_ULIM", "C_KNU", "C_FOOT_IN_MOMENTUM", "C_ANKLE", "N_CTRL",
     "MAX_PUSHES", "R_SEED", "R_NOISE_Q", "R_NOISE_QD", "R_NOISE_U", "R_LAG", "R_DELAY", "R_NPUSH", "R_PUSH", "N_PERT",
     "DELAY_RING", "S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER", "S_EARLY", "S_REST_SPEED", "S_REST_MARGIN",
-    "S_REST_TORQUE", "S_STOP_AT_FAILURE", "S_FAIL_TORQUE", "N_SETTINGS", "N_FIELDS", "N_REC",
+    "S_REST_TORQUE", "S_STOP_AT_FAILURE", "S_FAIL_TORQUE", "S_ZMP_MIN_FZ", "N_SETTINGS", "N_FIELDS", "N_REC",
 )  # fmt: skip
 
 
@@ -156,6 +156,13 @@ def pack_plant(plant: Plant) -> Array:
     p[L["P_LIMIT"]] = math.inf if o.torque_limit_nm is None else o.torque_limit_nm
     p[L["P_MASS"]], p[L["P_H"]] = a.supported_mass, a.ankle_height_m
     p[L["P_HEEL"]], p[L["P_TOE"]] = a.support_heel_m, a.support_toe_m
+    ks = o.knee_stop
+    if ks.enabled:
+        p[L["P_KSTOP"] : L["P_KSTOP"] + 3] = (
+            math.radians(ks.angle_deg),
+            ks.stiffness_nm_per_rad,
+            ks.damping_nm_s_per_rad,
+        )
     return p
 
 
@@ -226,6 +233,7 @@ def settings(
     rest_torque_margin: float = 0.0,
     stop_at_failure: bool = False,
     fail_torque_nm: float = math.inf,
+    zmp_min_vertical_force_n: float = -math.inf,
 ) -> Array:
     """The engine's settings vector for :func:`run_cells`.
 
@@ -248,6 +256,9 @@ def settings(
     fail_torque_nm : float
         An applied actuator torque above this also counts as a failure (for
         ``first_failure_step`` and ``stop_at_failure``).
+    zmp_min_vertical_force_n : float
+        The ZMP counts as outside the support only while the ground's vertical reaction on the feet
+        exceeds this (N); ``-inf`` (the default) judges it always.
     """
     L = LAYOUT
     s = np.zeros(N_SETTINGS)
@@ -256,6 +267,7 @@ def settings(
     s[L["S_EARLY"]], s[L["S_REST_SPEED"]], s[L["S_REST_MARGIN"]] = early_stop, rest_speed, rest_margin_rad
     s[L["S_REST_TORQUE"]], s[L["S_STOP_AT_FAILURE"]] = rest_torque_margin, stop_at_failure
     s[L["S_FAIL_TORQUE"]] = fail_torque_nm
+    s[L["S_ZMP_MIN_FZ"]] = zmp_min_vertical_force_n
     return s
 
 

@@ -91,6 +91,38 @@ class EngineConfig:
 
 
 @dataclass(frozen=True)
+class JudgingConfig:
+    """How a cell's failures are judged; the defaults judge every failure over the whole horizon.
+
+    Each option is one hypothesis for the paper's "ZMP satisfied in every LQR cell" (Sect. 4.2;
+    docs/zmp_hypotheses.md), none of them a default:
+
+    ``stop_at_first_failure`` (a)
+        a cell ends at its first failure, so a ZMP excursion after the knee has hyperextended is
+        never judged;
+    ``zmp_supported_mass_kg`` (c)
+        the mass the feet carry in the ZMP (the model's ``assumptions.supported_mass_kg``), for
+        example an 8-year-old's whole body;
+    ``zmp_min_vertical_force_n`` (d)
+        the ZMP is judged only while the ground's vertical reaction on the feet exceeds this (N):
+        where the feet unload, the computed ZMP has no meaning.
+
+    The knee's mechanical stop (b) is a plant option (``plant.knee_stop``), the grid and horizon
+    (e) are ``grid`` and ``duration_s``.
+    """
+
+    stop_at_first_failure: bool = False
+    zmp_supported_mass_kg: float | None = None
+    zmp_min_vertical_force_n: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.zmp_supported_mass_kg is not None:
+            positive(self.zmp_supported_mass_kg, "zmp_supported_mass_kg")
+        if self.zmp_min_vertical_force_n is not None and not math.isfinite(self.zmp_min_vertical_force_n):
+            raise FieldError("zmp_min_vertical_force_n", "must be a finite number of newtons or null")
+
+
+@dataclass(frozen=True)
 class ViabilityConfig:
     """Body of ``configs/paper/viability.yaml``."""
 
@@ -100,6 +132,7 @@ class ViabilityConfig:
     thresholds: MetricThresholds = field(default_factory=MetricThresholds)
     engine: EngineConfig = field(default_factory=EngineConfig)
     chunk_cells: int = 64
+    judging: JudgingConfig = field(default_factory=JudgingConfig)
 
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
@@ -159,7 +192,10 @@ def engine_settings(cfg: ViabilityConfig, *, stop_at_failure: bool = False) -> A
         rest_speed=math.radians(e.rest_speed_deg_s),
         rest_margin_rad=math.radians(e.rest_margin_deg),
         rest_torque_margin=e.rest_torque_margin_nm,
-        stop_at_failure=stop_at_failure,
+        stop_at_failure=stop_at_failure or cfg.judging.stop_at_first_failure,
+        zmp_min_vertical_force_n=(
+            -math.inf if cfg.judging.zmp_min_vertical_force_n is None else cfg.judging.zmp_min_vertical_force_n
+        ),
     )
 
 
