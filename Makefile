@@ -45,6 +45,14 @@ ZMP_SETS_e1 := --set duration_s=2.0
 ZMP_SETS_e2 := --set grid.knee_deg=[-60.0,0.0] --set grid.hip_deg=[-20.0,80.0]
 ZMP_SETS_ac := --set judging.stop_at_first_failure=true --set judging.zmp_supported_mass_kg=24
 ZMP_SETS_bc := --set plant.knee_stop.enabled=true --set judging.zmp_supported_mass_kg=24
+# Sect. 5 on the virtual rig (jobs/sect5.py): a start outside the viability grid, 5 s, the rig's actuator
+# limits lifted to the experiment's torques (45.6 and 59.4 Nm peaks), at the default and at 2 Nm of added
+# Coulomb friction per joint; and a simulated scan of starts outside the grid against Coulomb friction
+SECT5_START := [3.74701347,-30.0,80.0]
+SECT5_RIG := --set experiments.crouch_to_stand.duration_s=5 --set "experiments.crouch_to_stand.initial_deg=$(SECT5_START)" \
+  --set safety.torque_fault_nm=100 --set safety.torque_limit_nm=60 --set safety.thermal=false --set truth.motor.stall_torque_nm=120
+SECT5_FRICTION := --set truth.extra_friction.knee_coulomb_nm=2.0 --set truth.extra_friction.hip_coulomb_nm=2.0
+SECT5_SCAN := 1 2 4
 NOFOOT_STARTS ?= 30
 NOFOOT_BUDGET ?= 5000
 
@@ -177,6 +185,29 @@ reproduce: $(STAMP)
 	$(foreach h,$(ZMP_HYP),$(foreach c,mbc lqr,$(ORTHOSIS) viability --model $(OUT)/model.h5 \
 	  --controller configs/paper/$(c).yaml --config configs/paper/viability.yaml $(ZMP_SETS_$(h)) \
 	  --out $(OUT)/zmp_$(h)_$(c).h5 --overwrite --json > $(OUT)/zmp_$(h)_$(c).json &&)) true
+	# Sect. 5: the rig from outside the grid (default and added friction), the scan, and 30 s of the MBC from
+	# Sect. 4.1's crouch with every non-ideality on, legs coupled (the default) and independent (about 75 s)
+	for c in mbc lqr; do \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) --set trace=none --out $(OUT)/rig_sect5_$$c.h5 --overwrite \
+	    --json > $(OUT)/rig_sect5_$$c.json; \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) $(SECT5_FRICTION) --set trace=none \
+	    --out $(OUT)/rig_sect5_$${c}_friction.h5 --overwrite --json > $(OUT)/rig_sect5_$${c}_friction.json; \
+	  for f in $(SECT5_SCAN); do \
+	    $(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml --config configs/paper/viability.yaml \
+	      --set 'grid.knee_deg=[-60.0,0.0]' --set 'grid.hip_deg=[60.0,100.0]' --set grid.hip_points=9 \
+	      --model-set friction.knee_coulomb_nm=$$(python3 -c "print(0.6882*$$f)") \
+	      --model-set friction.hip_coulomb_nm=$$(python3 -c "print(0.6038*$$f)") \
+	      --out $(OUT)/sect5_scan_$${c}_x$$f.h5 --overwrite --json > $(OUT)/sect5_scan_$${c}_x$$f.json || exit 1; \
+	  done; \
+	done
+	for k in rigid independent; do \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=30 --set truth.legs.coupling=$$k \
+	    --set trace=none --out $(OUT)/rig_long_mbc_$$k.h5 --overwrite --json > $(OUT)/rig_long_mbc_$$k.json; \
+	  echo $$? > $(OUT)/rig_long_mbc_$$k.rc; \
+	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
 	  --out $(OUT)/ankle.h5 --plot $(OUT)/fig4_ankle.png --overwrite

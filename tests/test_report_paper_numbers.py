@@ -65,7 +65,7 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
         extra = ["--ankle", r / "ankle.h5"] if name == "shank" else []
         _run([ident, "--data", ROOT / "datasets" / f"{data}.h5", *extra, "--config",
               ROOT / "configs" / "identify" / f"{name}.yaml", "--out", r / f"{name}.h5"])  # fmt: skip
-    for name, ctrl in (("rig_sect5_mbc", "mbc"), ("rig_sect5_lqr", "lqr"), ("rig_long_mbc", "mbc")):
+    for name, ctrl in (("rig_sect5_mbc", "mbc"), ("rig_sect5_lqr", "lqr"), ("rig_long_mbc_rigid", "mbc")):
         _run(["run-rig", "--model", model, "--controller", P / f"{ctrl}.yaml", "-e", "crouch-to-stand", "--truth",
               ROOT / "configs" / "rig" / "truth.yaml", "--set", "experiments.crouch_to_stand.duration_s=0.5",
               "--set", "trace=none", "--out", r / f"{name}.h5"])  # fmt: skip
@@ -106,3 +106,15 @@ def test_a_number_outside_its_tolerance_without_a_reason_is_flagged(results: Pat
 
     row = next(line for line in section(results, bad) if line.startswith("| `table6.phi1`"))
     assert "no reason recorded" in row
+
+
+def test_sect5_statistics_are_measured_from_the_enable_on(results: Path) -> None:
+    from orthosis_cli.jobs.sect5 import section, trace_stats
+
+    s = trace_stats(results / "rig_sect5_mbc.h5")
+    # the run is 0.5 s from the host's enable; the calibration at rest before it is not counted
+    assert s["duration_s"] == pytest.approx(0.5, abs=0.01)
+    assert s["fault"] == 0.0
+    assert s["peak_hip_command_nm"] is not None and s["peak_hip_command_nm"] >= s["peak_hip_torque_nm"] - 1e-6
+    text = "\n".join(section(results))
+    assert "| rig, MBC, default friction | completed |" in text

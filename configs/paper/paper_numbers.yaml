@@ -1860,7 +1860,7 @@ groups:
   title: Experiment on the dummy, against the virtual rig
   how: run-rig crouch-to-stand from the Sect. 5 start with added Coulomb friction (rig_sect5_*.h5, truth trace, left leg)
   reason: the experiment's initial condition is not given (only that it lies outside the viability grid), nor how much friction
-    was added; the virtual rig's run from configs/rig/sect5.yaml is one guess at both (see the Sect. 5 section)
+    was added; the virtual rig runs one guess at both (knee -30, hip 80 deg; the Makefile's SECT5_RIG; see the Sect. 5 section)
   numbers:
   - id: sect5.chatter_hz
     quantity: motor chatter frequency
@@ -1934,7 +1934,7 @@ groups:
     args: {file: rig_sect5_lqr.h5, stat: final_hip_deg}
 - source: Sect. 6
   title: 'Discussion: the MBC from the crouch of Sect. 4.1 on the dummy'
-  how: run-rig crouch-to-stand from Sect. 4.1's crouch, every non-ideality on, 30 s (rig_long_mbc.h5)
+  how: run-rig crouch-to-stand from Sect. 4.1's crouch, every non-ideality on, 30 s (rig_long_mbc_rigid.h5)
   numbers:
   - id: sect6.hip_oscillation
     quantity: MBC hip oscillation amplitude ("upwards of 30 deg", sometimes)
@@ -1944,4 +1944,4 @@ groups:
     tol: 5.0
     reason: the virtual rig's chatter (configs/rig/truth.yaml) and added friction do not excite a large hip oscillation from
       this crouch; the paper saw it only sometimes
-    args: {file: rig_long_mbc.h5, stat: hip_oscillation_deg}
+    args: {file: rig_long_mbc_rigid.h5, stat: hip_oscillation_deg}

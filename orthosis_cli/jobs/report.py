@@ -604,9 +604,14 @@ def robustness_figures(out: Path) -> None:
 
 def _issue15_sections(results: Path) -> list[str]:
     """Every printed number beside its reproduction, Appendix 2's gains, the ZMP hypotheses and Sect. 5."""
-    from orthosis_cli.jobs import paper_numbers, recover, zmp_hypotheses
+    from orthosis_cli.jobs import paper_numbers, recover, sect5, zmp_hypotheses
 
-    return recover.section(results) + zmp_hypotheses.section(results) + paper_numbers.section(results)
+    return (
+        recover.section(results)
+        + zmp_hypotheses.section(results)
+        + sect5.section(results)
+        + paper_numbers.section(results)
+    )
 
 
 def markdown(results: Path) -> str:

@@ -101,3 +101,178 @@ def fault_events(path: str | Path) -> list[dict[str, Any]]:
     from orthosis_cli.rig.recorder import read_run
 
     return [e for e in read_run(path).events if e.get("kind") == "fault"]
+
+
+#: the experiment's numbers (Sect. 5), for the comparison rows only: (MBC, LQR)
+EXPERIMENT = {
+    "peak hip torque (Nm)": (59.4, 45.6),
+    "ZMP exit: first time (s)": (0.34, None),
+    "ZMP exit: duration (s)": (0.05, 0.0),
+    "time to steady state (s)": (1.7, 2.9),
+    "hip at steady state (deg)": (5.8, 1.9),
+}
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    import json
+
+    if not path.exists() or not path.read_text().strip():
+        return None
+    d: dict[str, Any] = json.loads(path.read_text())
+    return d
+
+
+def _run_cells(out: Path, name: str) -> tuple[str, dict[str, float | None]] | None:
+    f = out / f"{name}.h5"
+    if not f.exists():
+        return None
+    s = trace_stats(f)
+    faults = fault_events(f)
+    status = (
+        "completed" if not faults else "; ".join(f"{e['name']} at {e['t_s']:.2f} s ({e['detail']})" for e in faults)
+    )
+    return status, s
+
+
+def _num(v: float | None, unit: str, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f} {unit}"
+
+
+def _scan(out: Path) -> list[str]:
+    """The simulated scan: starts outside the grid against Coulomb friction (``sect5_scan_*_x*.h5``)."""
+    from orthosis_cli.sim.viability import DESTABILISED, VIABLE
+    from orthosis_cli.sim.viability_store import read_map
+
+    rows = []
+    for f in sorted(out.glob("sect5_scan_mbc_x*.h5"), key=lambda p: float(p.stem.split("_x")[-1])):
+        factor = f.stem.split("_x")[-1]
+        fl = out / f"sect5_scan_lqr_x{factor}.h5"
+        if not fl.exists():
+            continue
+        mm, ml = read_map(f), read_map(fl)
+        dm, dl = mm.outcome == DESTABILISED, ml.outcome == DESTABILISED
+        rows.append(
+            f"| x{factor} | {100 * dm.mean():.0f}% | {100 * dl.mean():.0f}% | {100 * (dm & ~dl).mean():.0f}% | "
+            f"{100 * (dl & ~dm).mean():.0f}% | {100 * (mm.outcome == VIABLE).mean():.0f}% / "
+            f"{100 * (ml.outcome == VIABLE).mean():.0f}% |"
+        )
+        grid = (
+            f"knee {mm.knee_deg.min():g}..{mm.knee_deg.max():g} deg, hip {mm.hip_deg.min():g}..{mm.hip_deg.max():g} deg"
+        )
+    if not rows:
+        return []
+    return [
+        "",
+        f"Simulated scan of starts outside the viability grid ({grid}, balanced, 5 s), with the model's Coulomb "
+        "friction c_k, c_h scaled (the paper's second explanation):",
+        "",
+        "| Coulomb friction | MBC destabilised | LQR destabilised | MBC destabilised, LQR not | LQR destabilised, "
+        "MBC not | viable MBC / LQR |",
+        "| --- | --- | --- | --- | --- | --- |",
+        *rows,
+    ]
+
+
+def section(out: Path) -> list[str]:
+    """The report section: Sect. 5's claims on the virtual rig, and the 30 s run of the MBC.
+
+    Reads ``rig_sect5_{mbc,lqr}[_friction].h5``, ``sect5_scan_*.h5`` and ``rig_long_mbc_{rigid,independent}.h5``;
+    empty when none is there.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
+    runs = {
+        (c, fr): r
+        for c in ("mbc", "lqr")
+        for fr in ("", "_friction")
+        if (r := _run_cells(out, f"rig_sect5_{c}{fr}")) is not None
+    }
+    lines: list[str] = []
+    if runs:
+        lines += [
+            "",
+            "## Sect. 5 on the virtual rig (`run-rig`, crouch-to-stand)",
+            "",
+            "The experiment started outside the viability grid (its start is not given); here the balanced crouch "
+            "knee -30 deg, hip 80 deg (the grid's hip ends at 60), 5 s, every non-ideality of `configs/rig/truth.yaml` "
+            "on, the actuator clamp lifted to 60 Nm (the experiment's peaks exceed the 17.2 Nm rating, so no such "
+            "clamp acted there). *Added friction*: 2 Nm of extra Coulomb friction per joint instead of the default "
+            "0.5 Nm. Truth trace, left leg.",
+            "",
+            "| run | outcome | peak hip torque, commanded (applied) | ZMP first exit (duration) | steady state "
+            f"after (within {STEADY_BAND_DEG:g} deg) | hip at the end | hip oscillation (last half) |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for i, c in enumerate(("mbc", "lqr")):
+            e = {k: v[i] for k, v in EXPERIMENT.items()}
+            first = e["ZMP exit: first time (s)"]
+            lines.append(
+                f"| experiment, {c.upper()} | stood up | {e['peak hip torque (Nm)']:g} Nm | "
+                + (f"{first:g} s ({e['ZMP exit: duration (s)']:g} s)" if first is not None else "none")
+                + f" | {e['time to steady state (s)']:g} s | {e['hip at steady state (deg)']:g} deg | - |"
+            )
+            for fr, label in (("", "default friction"), ("_friction", "added friction")):
+                r = runs.get((c, fr))
+                if r is None:
+                    continue
+                status, s = r
+                zmp = (
+                    "none"
+                    if s["zmp_first_exit_s"] is None
+                    else f"{s['zmp_first_exit_s']:.3f} s ({s['zmp_exit_duration_s']:.3f} s)"
+                )
+                lines.append(
+                    f"| rig, {c.upper()}, {label} | {status} | {_num(s['peak_hip_command_nm'], 'Nm', 1)} "
+                    f"({_num(s['peak_hip_torque_nm'], 'Nm', 1)}) | {zmp} | {_num(s['steady_time_s'], 's')} | "
+                    f"{_num(s['final_hip_deg'], 'deg', 1)} | {_num(s['hip_oscillation_deg'], 'deg', 1)} |"
+                )
+        verdict = []
+        for fr, label in (("", "default friction"), ("_friction", "added friction")):
+            m, q = runs.get(("mbc", fr)), runs.get(("lqr", fr))
+            if m is None or q is None:
+                continue
+            m_ok, q_ok = m[0] == "completed", q[0] == "completed"
+            verdict.append(
+                f"with {label} the MBC {'completes' if m_ok else 'faults'} and the LQR "
+                f"{'completes' if q_ok else 'faults'}"
+                + (" (the paper's simulation: LQR up, MBC unstable)" if q_ok and not m_ok else "")
+            )
+        if verdict:
+            lines += ["", "On the rig " + "; ".join(verdict) + "."]
+    lines += _scan(out)
+    long = {k: r for k in ("rigid", "independent") if (r := _run_cells(out, f"rig_long_mbc_{k}")) is not None}
+    if long:
+        lines += [
+            "",
+            "### 30 s of the MBC from Sect. 4.1's crouch, every non-ideality on",
+            "",
+            "Chatter (43 Hz), 0.5 Nm of added Coulomb friction, sensor noise and bias, the motor's torque-speed line "
+            "and the rig's limits (`configs/rig/truth.yaml`, `configs/rig/rig.yaml`), with the legs rigidly coupled "
+            "(the default) and as two independent pendulums (the right ankle then unobserved by the single IMU):",
+            "",
+            "| legs | outcome | run length | steady state after | hip at the end | hip oscillation (last half) |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for k, (status, s) in long.items():
+            lines.append(
+                f"| {k} | {status} | {_num(s['duration_s'], 's', 1)} | {_num(s['steady_time_s'], 's')} | "
+                f"{_num(s['final_hip_deg'], 'deg', 1)} | {_num(s['hip_oscillation_deg'], 'deg', 2)} |"
+            )
+        rig = long.get("rigid")
+        ind = long.get("independent")
+        if rig is not None and ind is not None:
+            lines += [
+                "",
+                (
+                    "With the legs coupled the run completes; with independent legs it ends in a fault: the fault "
+                    "comes from the leg model (the unobserved right ankle drifting), not from the controller."
+                    if rig[0] == "completed" and ind[0] != "completed"
+                    else "Outcome coupled: " + rig[0] + "; independent: " + ind[0] + "."
+                ),
+                f"The paper's occasional 30 deg hip oscillation does not appear: the hip moves by "
+                f"{rig[1]['hip_oscillation_deg']:.2f} deg over the last half of the coupled run.",
+            ]
+    return lines
