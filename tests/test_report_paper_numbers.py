@@ -115,6 +115,7 @@ def test_sect5_statistics_are_measured_from_the_enable_on(results: Path) -> None
     # the run is 0.5 s from the host's enable; the calibration at rest before it is not counted
     assert s["duration_s"] == pytest.approx(0.5, abs=0.01)
     assert s["fault"] == 0.0
-    assert s["peak_hip_command_nm"] is not None and s["peak_hip_command_nm"] >= s["peak_hip_torque_nm"] - 1e-6
+    # below the 17.2 Nm clamp the device applies what the host commanded (to its 1 mNm torque resolution)
+    assert s["peak_hip_command_nm"] == pytest.approx(s["peak_hip_torque_nm"], abs=0.01)
     text = "\n".join(section(results))
     assert "| rig, MBC, default friction | completed |" in text
