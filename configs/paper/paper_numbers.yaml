@@ -7,6 +7,122 @@
 kind: orthosis/paper-numbers
 schema_version: 1
 groups:
+- source: Table 1, Sect. 2
+  title: Link lengths, actuators, identification settings (inputs the tool takes from the paper)
+  how: the shipped configs
+  tol: 0.0
+  numbers:
+  - id: table1.L1
+    quantity: shank length L_1
+    value: 0.3
+    unit: m
+    get: config
+    args: {name: 'paper:model', path: links.shank_length_m}
+  - id: table1.L2
+    quantity: thigh length L_2
+    value: 0.301
+    unit: m
+    get: config
+    args: {name: 'paper:model', path: links.thigh_length_m}
+  - id: table1.L3
+    quantity: trunk length L_3
+    value: 0.472
+    unit: m
+    get: config
+    args: {name: 'paper:model', path: links.trunk_length_m}
+  - id: sect2.transmission
+    quantity: transmission ratio
+    value: 40.6
+    unit: '-'
+    get: config
+    args: {name: 'rig:truth', path: sensors.transmission_ratio}
+  - id: sect2.peak_torque
+    quantity: short-duration actuator torque
+    value: 17.2
+    unit: Nm
+    get: config
+    args: {name: 'rig:rig', path: safety.torque_limit_nm}
+  - id: sect2.continuous_torque
+    quantity: continuous actuator torque
+    value: 4.2
+    unit: Nm
+    get: config
+    args: {name: 'rig:rig', path: safety.continuous_torque_nm}
+  - id: sect2.speed
+    quantity: actuator speed limit
+    value: 480
+    unit: deg/s
+    get: config
+    args: {name: 'rig:rig', path: safety.speed_limit_deg_per_s}
+  - id: sect2.4.smoothing_shank
+    quantity: shank spline smoothing parameter 1 - 1e-8
+    value: 0.99999999
+    unit: '-'
+    get: config
+    tol: 0.0
+    args: {name: 'identify:shank', path: smoothing_p}
+  - id: sect2.5.smoothing_tt
+    quantity: thigh-torso spline smoothing parameter
+    value: 0.99
+    unit: '-'
+    get: config
+    reason: 0.99 at the paper's (unstated) sample rate; the shipped config keeps the dataset's 1 kHz derivatives as smooth
+      with 0.9999 (configs/identify/thigh_torso.yaml; --set smoothing_p=0.99 gives the paper's)
+    args: {name: 'identify:thigh_torso', path: smoothing_p}
+  - id: sect2.5.sign_width
+    quantity: sgn smoothing width of S_0.05
+    value: 0.05
+    unit: rad/s
+    get: config
+    args: {name: 'identify:thigh_torso', path: sign_smoothing_rad_per_s}
+  - id: sect2.5.knee_amp
+    quantity: knee excitation amplitude
+    value: 6.0
+    unit: Nm
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.knee_amplitude_nm}
+  - id: sect2.5.hip_amp
+    quantity: hip excitation amplitude
+    value: 2.5
+    unit: Nm
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.hip_amplitude_nm}
+  - id: sect2.5.knee_cycles
+    quantity: knee cycles per period
+    value: 11
+    unit: '-'
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.knee_cycles}
+  - id: sect2.5.hip_cycles
+    quantity: hip cycles per period
+    value: 10
+    unit: '-'
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.hip_cycles}
+  - id: sect2.5.period
+    quantity: excitation period
+    value: 30
+    unit: s
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.period_s}
+  - id: sect2.5.periods
+    quantity: periods combined
+    value: 4
+    unit: '-'
+    get: config
+    args: {name: 'rig:rig', path: experiments.thigh_torso_excitation.periods}
+  - id: sect2.6.mass
+    quantity: thigh-torso mass m_2 + m_3
+    value: 9.47
+    unit: kg
+    get: config
+    args: {name: 'paper:model', path: assumptions.thigh_torso_mass_kg}
+  - id: sect4.1.settle_band
+    quantity: settling band
+    value: 2
+    unit: deg
+    get: config
+    args: {name: 'paper:simulate', path: thresholds.settle_band_deg}
 - source: Table 3
   title: Ankle stiffness model (Eq. 8)
   how: identify-ankle on datasets/ankle_load.h5 (ankle.h5)
