@@ -53,6 +53,8 @@ SECT5_RIG := --set experiments.crouch_to_stand.duration_s=5 --set "experiments.c
   --set safety.torque_fault_nm=100 --set safety.torque_limit_nm=60 --set safety.thermal=false --set truth.motor.stall_torque_nm=120
 SECT5_FRICTION := --set truth.extra_friction.knee_coulomb_nm=2.0 --set truth.extra_friction.hip_coulomb_nm=2.0
 SECT5_SCAN := 1 2 4
+# the discussion's 30 deg hip oscillation: three times the default chatter, the guard off, 2 Nm added friction
+SECT5_CHATTER := --set truth.chatter.amplitude_nm=6 --set host.chatter_guard=false $(SECT5_FRICTION)
 NOFOOT_STARTS ?= 30
 NOFOOT_BUDGET ?= 5000
 
@@ -202,6 +204,9 @@ reproduce: $(STAMP)
 	      --out $(OUT)/sect5_scan_$${c}_x$$f.h5 --overwrite --json > $(OUT)/sect5_scan_$${c}_x$$f.json || exit 1; \
 	  done; \
 	done
+	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
+	  --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=10 $(SECT5_CHATTER) \
+	  --set trace=none --out $(OUT)/rig_osc_mbc.h5 --overwrite --json > $(OUT)/rig_osc_mbc.json
 	for k in rigid independent; do \
 	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
 	    --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=30 --set truth.legs.coupling=$$k \

@@ -43,7 +43,7 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     _run(["analyze", "--model", P / "model.yaml", "--controller", P / "mbc_appendix2.yaml", "--set",
           "friction_mode=paper", "--json"], r / "analyze_mbc_appendix2.json")  # fmt: skip
     _run(["recover-gains", "--model", P / "model.yaml", "--config", P / "recover_mbc.yaml", "--set", "ranges=false",
-          "--set", "lqr.enabled=false", "--json"], r / "recover_mbc.json")  # fmt: skip
+          "--set", "lqr.friction_modes=[paper]", "--json"], r / "recover_mbc.json")  # fmt: skip
     sim = ["simulate", "--model", model, "--config", P / "simulate.yaml", "--set", "duration_s=1.0"]
     for name, ctrl, extra in (
         ("sim_mbc", "mbc", []),

@@ -1588,6 +1588,96 @@ groups:
     get: jacobian
     tol: 0.05
     args: {analysis: analyze_synth_lqr.json, matrix: D, row: 1, col: 2, sign: -1}
+- source: Eq. 25
+  title: Eq. 25 as the Riccati gain of positive-definite weights fitted to it (paper friction mode)
+  how: 'recover-gains: weights (Q, R) fitted to Eq. 25''s rounding, then their Riccati gain (recover_mbc.json); a consistency
+    check, not an independent derivation'
+  reason: no positive-definite weights found whose Riccati gain rounds to Eq. 25 in this friction mode
+  numbers:
+  - id: eq25.P11.lqr_fit
+    quantity: P11, Riccati gain of fitted weights
+    value: 51
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.0}
+  - id: eq25.P12.lqr_fit
+    quantity: P12, Riccati gain of fitted weights
+    value: 39
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.1}
+  - id: eq25.P13.lqr_fit
+    quantity: P13, Riccati gain of fitted weights
+    value: 20
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.2}
+  - id: eq25.P21.lqr_fit
+    quantity: P21, Riccati gain of fitted weights
+    value: -20
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.0}
+  - id: eq25.P22.lqr_fit
+    quantity: P22, Riccati gain of fitted weights
+    value: -12
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.1}
+  - id: eq25.P23.lqr_fit
+    quantity: P23, Riccati gain of fitted weights
+    value: 19
+    unit: Nm/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.2}
+  - id: eq25.D11.lqr_fit
+    quantity: D11, Riccati gain of fitted weights
+    value: 10
+    unit: Nm s/rad
+    get: result
+    tol: 0.5
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.3}
+  - id: eq25.D12.lqr_fit
+    quantity: D12, Riccati gain of fitted weights
+    value: 8.2
+    unit: Nm s/rad
+    get: result
+    tol: 0.05
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.4}
+  - id: eq25.D13.lqr_fit
+    quantity: D13, Riccati gain of fitted weights
+    value: 4.6
+    unit: Nm s/rad
+    get: result
+    tol: 0.05
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.0.5}
+  - id: eq25.D21.lqr_fit
+    quantity: D21, Riccati gain of fitted weights
+    value: -6.2
+    unit: Nm s/rad
+    get: result
+    tol: 0.05
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.3}
+  - id: eq25.D22.lqr_fit
+    quantity: D22, Riccati gain of fitted weights
+    value: -1.2
+    unit: Nm s/rad
+    get: result
+    tol: 0.05
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.4}
+  - id: eq25.D23.lqr_fit
+    quantity: D23, Riccati gain of fitted weights
+    value: 2.2
+    unit: Nm s/rad
+    get: result
+    tol: 0.05
+    args: {file: recover_mbc.json, path: lqr.paper.fit_K.1.5}
 - source: Appendix 1
   title: Null space of L = L'' = 0 at upright
   how: nullspace_ratios of Table 6 as printed (configs/paper/model.yaml), and of the assembled model.h5

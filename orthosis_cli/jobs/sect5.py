@@ -34,6 +34,8 @@ import numpy as np
 STEADY_BAND_DEG = 1.0
 #: the final value is the mean over this last stretch of the run (s)
 FINAL_WINDOW_S = 0.5
+#: an oscillation amplitude that counts as the paper's "upwards of 30 deg" (deg, its tolerance of 5 below)
+OSCILLATION_DEG = 25.0
 
 
 def trace_stats(path: str | Path) -> dict[str, float | None]:
@@ -243,6 +245,16 @@ def section(out: Path) -> list[str]:
         if verdict:
             lines += ["", "On the rig " + "; ".join(verdict) + "."]
     lines += _scan(out)
+    osc = _run_cells(out, "rig_osc_mbc")
+    if osc is not None:
+        lines += [
+            "",
+            "The discussion's occasional hip oscillation of up to 30 deg (MBC, Sect. 4.1's crouch): with three times "
+            "the default chatter (6 Nm at 43 Hz), the chatter guard off and 2 Nm of added Coulomb friction per joint, "
+            f"10 s on the rig: {osc[0]}, the hip moves by {osc[1]['hip_oscillation_deg']:.2f} deg over the last half "
+            f"and ends at {osc[1]['final_hip_deg']:.1f} deg. The oscillation "
+            + ("reproduces." if (osc[1]["hip_oscillation_deg"] or 0.0) >= OSCILLATION_DEG else "does not reproduce."),
+        ]
     long = {k: r for k in ("rigid", "independent") if (r := _run_cells(out, f"rig_long_mbc_{k}")) is not None}
     if long:
         lines += [
@@ -272,7 +284,8 @@ def section(out: Path) -> list[str]:
                     if rig[0] == "completed" and ind[0] != "completed"
                     else "Outcome coupled: " + rig[0] + "; independent: " + ind[0] + "."
                 ),
-                f"The paper's occasional 30 deg hip oscillation does not appear: the hip moves by "
-                f"{rig[1]['hip_oscillation_deg']:.2f} deg over the last half of the coupled run.",
+                "The paper's occasional 30 deg hip oscillation "
+                + ("appears" if (rig[1]["hip_oscillation_deg"] or 0.0) >= OSCILLATION_DEG else "does not appear")
+                + f": the hip moves by {rig[1]['hip_oscillation_deg']:.2f} deg over the last half of the coupled run.",
             ]
     return lines
