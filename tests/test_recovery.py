@@ -113,3 +113,41 @@ def test_recover_config_agrees_with_the_paper_numbers_table(paper_dir: Path) -> 
     table = [printed[f"appendix2.{k}.eq22"] for k in ("lambda1", "lambda2", "lambda3", "lambda4", "lambda56_re")]
     assert reals == sorted([*table, table[-1]])
     assert max(b for _, b in cfg.eigenvalues) == printed["appendix2.lambda56_im.eq22"]
+
+
+def _recover(*args: str) -> object:
+    from typer.testing import CliRunner
+
+    from orthosis_cli.cli.app import app
+
+    return CliRunner().invoke(app, ["recover-gains", *args])
+
+
+def test_recover_gains_refuses_an_unknown_key_with_one_line(paper_dir: Path) -> None:
+    res = _recover("--model", str(paper_dir / "model.yaml"), "--set", "eigenvalue=[1]")
+    assert res.exit_code == 2 and "eigenvalue" in res.output and "Traceback" not in res.output
+
+
+def test_recover_gains_refuses_eigenvalues_without_their_conjugates(paper_dir: Path) -> None:
+    bad = "eigenvalues=[[-1.0,0.0],[-2.0,0.0],[-3.0,0.0],[-4.0,0.0],[-5.0,1.0],[-5.0,2.0]]"
+    res = _recover("--model", str(paper_dir / "model.yaml"), "--set", bad)
+    assert res.exit_code == 2 and "conjugates" in res.output
+
+
+def test_recover_gains_refuses_an_hdf5_out(tmp_path: Path, paper_dir: Path) -> None:
+    res = _recover("--model", str(paper_dir / "model.yaml"), "--out", str(tmp_path / "g.h5"))
+    assert res.exit_code == 2 and "--out must be a YAML file" in res.output
+    assert not (tmp_path / "g.h5").exists()
+
+
+def test_the_paper_numbers_table_is_checked_on_load(tmp_path: Path, paper_dir: Path) -> None:
+    from orthosis_cli.errors import ConfigError
+
+    text = (paper_dir / "paper_numbers.yaml").read_text()
+    bad = tmp_path / "t.yaml"
+    bad.write_text(text.replace("get: phi\n", "get: nowhere\n", 1))
+    with pytest.raises(ConfigError, match="get.*must be one of"):
+        load_table(bad)
+    bad.write_text(text.replace("id: table6.phi2\n", "id: table6.phi1\n", 1))
+    with pytest.raises(ConfigError, match="repeated: table6.phi1"):
+        load_table(bad)
