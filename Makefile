@@ -49,6 +49,8 @@ ZMP_SETS_bc := --set plant.knee_stop.enabled=true --set judging.zmp_supported_ma
 # limits lifted to the experiment's torques (45.6 and 59.4 Nm peaks), at the default and at 2 Nm of added
 # Coulomb friction per joint; and a simulated scan of starts outside the grid against Coulomb friction
 SECT5_START := [3.74701347,-30.0,80.0]
+# start B: knee -5, hip 85 deg (balanced ankle), where the simulated scan finds the MBC alone destabilised
+SECT5_START_B := [-9.48801974,-5.0,85.0]
 SECT5_RIG := --set experiments.crouch_to_stand.duration_s=5 --set "experiments.crouch_to_stand.initial_deg=$(SECT5_START)" \
   --set safety.torque_fault_nm=100 --set safety.torque_limit_nm=60 --set safety.thermal=false --set truth.motor.stall_torque_nm=120
 SECT5_FRICTION := --set truth.extra_friction.knee_coulomb_nm=2.0 --set truth.extra_friction.hip_coulomb_nm=2.0
@@ -196,6 +198,9 @@ reproduce: $(STAMP)
 	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
 	    --truth configs/rig/truth.yaml $(SECT5_RIG) $(SECT5_FRICTION) --set trace=none \
 	    --out $(OUT)/rig_sect5_$${c}_friction.h5 --overwrite --json > $(OUT)/rig_sect5_$${c}_friction.json; \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) --set "experiments.crouch_to_stand.initial_deg=$(SECT5_START_B)" \
+	    --set trace=none --out $(OUT)/rig_sect5_$${c}_b.h5 --overwrite --json > $(OUT)/rig_sect5_$${c}_b.json; \
 	  for f in $(SECT5_SCAN); do \
 	    $(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml --config configs/paper/viability.yaml \
 	      --set 'grid.knee_deg=[-60.0,0.0]' --set 'grid.hip_deg=[60.0,100.0]' --set grid.hip_points=9 \

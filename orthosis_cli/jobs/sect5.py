@@ -18,7 +18,10 @@ of Sect. 4.1.  :func:`trace_stats` measures the same quantities on the truth tra
 ``final_hip_deg``
     the hip angle from upright at the end (that mean);
 ``hip_oscillation_deg``
-    half the hip's peak-to-peak range over the last half of the run (an oscillation's amplitude);
+    half the hip's peak-to-peak range over the last half of the run: an oscillation's amplitude, or an
+    upper bound on it (a slow approach to rest counts too), so a small value rules the oscillation out;
+``max_deviation_deg``
+    the largest joint angle from upright (beyond 95 deg: destabilised, as in Sect. 4.2);
 ``duration_s``, ``fault``
     how long the run lasted, and 1 when the device faulted (0 otherwise).
 """
@@ -34,6 +37,8 @@ import numpy as np
 STEADY_BAND_DEG = 1.0
 #: the final value is the mean over this last stretch of the run (s)
 FINAL_WINDOW_S = 0.5
+#: a joint this far from upright counts as destabilised (Sect. 4.2)
+DESTABILISED_DEG = 95.0
 #: an oscillation amplitude that counts as the paper's "upwards of 30 deg" (deg, its tolerance of 5 below)
 OSCILLATION_DEG = 25.0
 
@@ -85,6 +90,7 @@ def trace_stats(path: str | Path) -> dict[str, float | None]:
     out["final_hip_deg"] = float(qf[2])
     half = t >= t[-1] / 2
     out["hip_oscillation_deg"] = float(0.5 * (q[half, 2].max() - q[half, 2].min()))
+    out["max_deviation_deg"] = float(np.max(np.abs(q)))
     return out
 
 
@@ -133,6 +139,9 @@ def _run_cells(out: Path, name: str) -> tuple[str, dict[str, float | None]] | No
     status = (
         "completed" if not faults else "; ".join(f"{e['name']} at {e['t_s']:.2f} s ({e['detail']})" for e in faults)
     )
+    dev = s["max_deviation_deg"]
+    if dev is not None and dev > DESTABILISED_DEG:
+        status += f", destabilised ({dev:.0f} deg from upright)"
     return status, s
 
 
@@ -153,8 +162,15 @@ def _scan(out: Path) -> list[str]:
             continue
         mm, ml = read_map(f), read_map(fl)
         dm, dl = mm.outcome == DESTABILISED, ml.outcome == DESTABILISED
+        K, H = np.meshgrid(mm.knee_deg, mm.hip_deg)
+        only = dm & ~dl
+        where = (
+            f"knee {K[only].min():g}..{K[only].max():g}, hip {H[only].min():g}..{H[only].max():g} deg"
+            if only.any()
+            else "-"
+        )
         rows.append(
-            f"| x{factor} | {100 * dm.mean():.0f}% | {100 * dl.mean():.0f}% | {100 * (dm & ~dl).mean():.0f}% | "
+            f"| x{factor} | {100 * dm.mean():.0f}% | {100 * dl.mean():.0f}% | {100 * only.mean():.0f}% ({where}) | "
             f"{100 * (dl & ~dm).mean():.0f}% | {100 * (mm.outcome == VIABLE).mean():.0f}% / "
             f"{100 * (ml.outcome == VIABLE).mean():.0f}% |"
         )
@@ -189,7 +205,7 @@ def section(out: Path) -> list[str]:
     runs = {
         (c, fr): r
         for c in ("mbc", "lqr")
-        for fr in ("", "_friction")
+        for fr in ("", "_friction", "_b")
         if (r := _run_cells(out, f"rig_sect5_{c}{fr}")) is not None
     }
     lines: list[str] = []
@@ -202,10 +218,11 @@ def section(out: Path) -> list[str]:
             "knee -30 deg, hip 80 deg (the grid's hip ends at 60), 5 s, every non-ideality of `configs/rig/truth.yaml` "
             "on, the actuator clamp lifted to 60 Nm (the experiment's peaks exceed the 17.2 Nm rating, so no such "
             "clamp acted there). *Added friction*: 2 Nm of extra Coulomb friction per joint instead of the default "
-            "0.5 Nm. Truth trace, left leg.",
+            "0.5 Nm. *Start B*: knee -5 deg, hip 85 deg, where the scan below finds the MBC alone destabilised. "
+            "Truth trace, left leg.",
             "",
             "| run | outcome | peak hip torque, commanded (applied) | ZMP first exit (duration) | steady state "
-            f"after (within {STEADY_BAND_DEG:g} deg) | hip at the end | hip oscillation (last half) |",
+            f"after (within {STEADY_BAND_DEG:g} deg) | hip at the end | hip half-range, last half |",
             "| --- | --- | --- | --- | --- | --- | --- |",
         ]
         for i, c in enumerate(("mbc", "lqr")):
@@ -216,7 +233,7 @@ def section(out: Path) -> list[str]:
                 + (f"{first:g} s ({e['ZMP exit: duration (s)']:g} s)" if first is not None else "none")
                 + f" | {e['time to steady state (s)']:g} s | {e['hip at steady state (deg)']:g} deg | - |"
             )
-            for fr, label in (("", "default friction"), ("_friction", "added friction")):
+            for fr, label in (("", "default friction"), ("_friction", "added friction"), ("_b", "start B")):
                 r = runs.get((c, fr))
                 if r is None:
                     continue
@@ -232,14 +249,15 @@ def section(out: Path) -> list[str]:
                     f"{_num(s['final_hip_deg'], 'deg', 1)} | {_num(s['hip_oscillation_deg'], 'deg', 1)} |"
                 )
         verdict = []
-        for fr, label in (("", "default friction"), ("_friction", "added friction")):
+        for fr, label in (("", "default friction"), ("_friction", "added friction"), ("_b", "start B")):
             m, q = runs.get(("mbc", fr)), runs.get(("lqr", fr))
             if m is None or q is None:
                 continue
+            # a run that completed but took a joint beyond 95 deg counts as failed, as in Sect. 4.2
             m_ok, q_ok = m[0] == "completed", q[0] == "completed"
             verdict.append(
-                f"with {label} the MBC {'completes' if m_ok else 'faults'} and the LQR "
-                f"{'completes' if q_ok else 'faults'}"
+                f"with {label} the MBC {'completes' if m_ok else 'fails'} and the LQR "
+                f"{'completes' if q_ok else 'fails'}"
                 + (" (the paper's simulation: LQR up, MBC unstable)" if q_ok and not m_ok else "")
             )
         if verdict:
@@ -251,7 +269,8 @@ def section(out: Path) -> list[str]:
             "",
             "The discussion's occasional hip oscillation of up to 30 deg (MBC, Sect. 4.1's crouch): with three times "
             "the default chatter (6 Nm at 43 Hz), the chatter guard off and 2 Nm of added Coulomb friction per joint, "
-            f"10 s on the rig: {osc[0]}, the hip moves by {osc[1]['hip_oscillation_deg']:.2f} deg over the last half "
+            f"10 s on the rig: {osc[0]}, the hip's half-range over the last half (an upper bound on an oscillation's "
+            f"amplitude) is {osc[1]['hip_oscillation_deg']:.2f} deg "
             f"and ends at {osc[1]['final_hip_deg']:.1f} deg. The oscillation "
             + ("reproduces." if (osc[1]["hip_oscillation_deg"] or 0.0) >= OSCILLATION_DEG else "does not reproduce."),
         ]
@@ -265,7 +284,7 @@ def section(out: Path) -> list[str]:
             "and the rig's limits (`configs/rig/truth.yaml`, `configs/rig/rig.yaml`), with the legs rigidly coupled "
             "(the default) and as two independent pendulums (the right ankle then unobserved by the single IMU):",
             "",
-            "| legs | outcome | run length | steady state after | hip at the end | hip oscillation (last half) |",
+            "| legs | outcome | run length | steady state after | hip at the end | hip half-range, last half |",
             "| --- | --- | --- | --- | --- | --- |",
         ]
         for k, (status, s) in long.items():
