@@ -393,7 +393,7 @@ def reproduce(results: Path, table: PaperNumbers) -> list[Row]:
 
 
 def fmt(v: float | None) -> str:
-    """How the report prints a number: five significant digits, no exponent for ordinary magnitudes.
+    """How the report prints a number: five significant digits, or all of a short number that they would round.
 
     Parameters
     ----------
@@ -406,7 +406,11 @@ def fmt(v: float | None) -> str:
         return "never (not within the run)"
     if v == 0:
         return "0"
-    return f"{v:.5g}"
+    short = f"{v:.5g}"
+    # a number with few digits that five would round away (0.99999999) is printed whole
+    if float(short) != v and len(repr(v)) <= 12:
+        return repr(v)
+    return short
 
 
 def section(results: Path, table_path: str | Path = "paper:paper_numbers") -> list[str]:
