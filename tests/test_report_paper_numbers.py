@@ -18,6 +18,9 @@ from orthosis_cli.cli.app import app
 from orthosis_cli.jobs.paper_numbers import fmt, load_table, reproduce
 from orthosis_cli.jobs.report import markdown
 
+# the fixture runs the shortened chain once per module: about 15-25 s on 2 shared cores
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 P = ROOT / "configs" / "paper"
 runner = CliRunner()
