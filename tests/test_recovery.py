@@ -145,9 +145,9 @@ def test_the_paper_numbers_table_is_checked_on_load(tmp_path: Path, paper_dir: P
 
     text = (paper_dir / "paper_numbers.yaml").read_text()
     bad = tmp_path / "t.yaml"
-    bad.write_text(text.replace("get: phi\n", "get: nowhere\n", 1))
+    bad.write_text(text.replace("get: phi,", "get: nowhere,", 1))
     with pytest.raises(ConfigError, match=r"get.*must be one of"):
         load_table(bad)
-    bad.write_text(text.replace("id: table6.phi2\n", "id: table6.phi1\n", 1))
+    bad.write_text(text.replace("id: table6.phi2,", "id: table6.phi1,", 1))
     with pytest.raises(ConfigError, match=r"repeated: table6\.phi1"):
         load_table(bad)

@@ -104,7 +104,7 @@ def test_a_number_outside_its_tolerance_without_a_reason_is_flagged(results: Pat
     text = (P / "paper_numbers.yaml").read_text()
     # Table 6's Phi_1 printed as 3.0: far outside its 0.05% tolerance, and its group gives no reason
     bad = tmp_path / "numbers.yaml"
-    bad.write_text(text.replace("value: 2.845\n", "value: 3.0\n", 1))
+    bad.write_text(text.replace("value: 2.845,", "value: 3.0,", 1))
     from orthosis_cli.jobs.paper_numbers import section
 
     row = next(line for line in section(results, bad) if line.startswith("| `table6.phi1`"))
