@@ -176,7 +176,7 @@ reproduce: $(STAMP)
 	  echo $$? > $(OUT)/nofoot_synth_$$t.rc; \
 	done
 	# Appendix 2's MBC gains recovered inside Eq. 22's rounding, Eq. 25 tested for LQR weights, and the
-	# recovered gains run beside Eq. 22's (about 13 s; all the steps of issue 15 together: 108 s measured on 2 shared cores)
+	# recovered gains run beside Eq. 22's (about 13 s; all the steps of issue 15 together: 99-108 s in two measured runs on 2 shared cores)
 	$(ORTHOSIS) recover-gains --model $(PAPER_MODEL) --config configs/paper/recover_mbc.yaml \
 	  --out $(OUT)/mbc_appendix2.yaml --overwrite --json > $(OUT)/recover_mbc.json
 	$(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller configs/paper/mbc_appendix2.yaml --set friction_mode=paper \
