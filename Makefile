@@ -42,6 +42,30 @@ PAPER_MODEL := configs/paper/model.yaml
 COMPARED := paper_mbc paper_lqr synth_mbc synth_lqr design_mbc design_lqr
 # Sect. 6's future-work controllers (configs/paper), and the pole-placement starts without the foot spring
 VARIANTS := mbc_integral lqr_integral mbc_third
+# Sect. 4.2's ZMP claim against the hypotheses of docs/zmp_hypotheses.md: viability options, none a
+# default (orthosis_cli/jobs/zmp_hypotheses.py lists the same; tests/test_zmp_hypotheses.py checks that)
+ZMP_HYP := base a b c d e1 e2 ac bc
+ZMP_SETS_base :=
+ZMP_SETS_a := --set judging.stop_at_first_failure=true
+ZMP_SETS_b := --set plant.knee_stop.enabled=true
+ZMP_SETS_c := --set judging.zmp_supported_mass_kg=24
+ZMP_SETS_d := --set judging.zmp_min_vertical_force_n=60
+ZMP_SETS_e1 := --set duration_s=2.0
+ZMP_SETS_e2 := --set grid.knee_deg=[-60.0,0.0] --set grid.hip_deg=[-20.0,80.0]
+ZMP_SETS_ac := --set judging.stop_at_first_failure=true --set judging.zmp_supported_mass_kg=24
+ZMP_SETS_bc := --set plant.knee_stop.enabled=true --set judging.zmp_supported_mass_kg=24
+# Sect. 5 on the virtual rig (jobs/sect5.py): a start outside the viability grid, 5 s, the rig's actuator
+# limits lifted to the experiment's torques (45.6 and 59.4 Nm peaks), at the default and at 2 Nm of added
+# Coulomb friction per joint; and a simulated scan of starts outside the grid against Coulomb friction
+SECT5_START := [3.74701347,-30.0,80.0]
+# start B: knee -5, hip 85 deg (balanced ankle), where the simulated scan finds the MBC alone destabilised
+SECT5_START_B := [-9.48801974,-5.0,85.0]
+SECT5_RIG := --set experiments.crouch_to_stand.duration_s=5 --set "experiments.crouch_to_stand.initial_deg=$(SECT5_START)" \
+  --set safety.torque_fault_nm=100 --set safety.torque_limit_nm=60 --set safety.thermal=false --set truth.motor.stall_torque_nm=120
+SECT5_FRICTION := --set truth.extra_friction.knee_coulomb_nm=2.0 --set truth.extra_friction.hip_coulomb_nm=2.0
+SECT5_SCAN := 1 2 4
+# the discussion's 30 deg hip oscillation: three times the default chatter, the guard off, 2 Nm added friction
+SECT5_CHATTER := --set truth.chatter.amplitude_nm=6 --set host.chatter_guard=false $(SECT5_FRICTION)
 NOFOOT_STARTS ?= 30
 NOFOOT_BUDGET ?= 5000
 
@@ -167,6 +191,49 @@ reproduce: $(STAMP)
 	for c in $(COMPARED); do \
 	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml \
 	    $(SAVABLE_SET) --out $(OUT)/sav_cmp_$$c.h5 --overwrite --json > $(OUT)/sav_cmp_$$c.json || exit 1; \
+	done
+	# Appendix 2's MBC gains recovered inside Eq. 22's rounding, Eq. 25 tested for LQR weights, and the
+	# recovered gains run beside Eq. 22's (about 13 s; all the steps of issue 15 together: 99-108 s in two measured runs on 2 shared cores)
+	$(ORTHOSIS) recover-gains --model $(PAPER_MODEL) --config configs/paper/recover_mbc.yaml \
+	  --out $(OUT)/mbc_appendix2.yaml --overwrite --json > $(OUT)/recover_mbc.json
+	$(ORTHOSIS) analyze --model $(PAPER_MODEL) --controller configs/paper/mbc_appendix2.yaml --set friction_mode=paper \
+	  --json > $(OUT)/analyze_mbc_appendix2.json
+	$(ORTHOSIS) simulate --model $(OUT)/model.h5 --controller configs/paper/mbc_appendix2.yaml --config configs/paper/simulate.yaml \
+	  --out $(OUT)/sim_mbc_appendix2.h5 --overwrite --json > $(OUT)/sim_mbc_appendix2.json
+	$(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/mbc_appendix2.yaml --config configs/paper/viability.yaml \
+	  --out $(OUT)/viability_mbc_appendix2.h5 --overwrite --json > $(OUT)/viability_mbc_appendix2.json
+	# the ZMP claim of Sect. 4.2: each hypothesis's maps for both paper controllers (18 maps, about 25 s)
+	$(foreach h,$(ZMP_HYP),$(foreach c,mbc lqr,$(ORTHOSIS) viability --model $(OUT)/model.h5 \
+	  --controller configs/paper/$(c).yaml --config configs/paper/viability.yaml $(ZMP_SETS_$(h)) \
+	  --out $(OUT)/zmp_$(h)_$(c).h5 --overwrite --json > $(OUT)/zmp_$(h)_$(c).json &&)) true
+	# Sect. 5: the rig from outside the grid (default and added friction), the scan, and 30 s of the MBC from
+	# Sect. 4.1's crouch with every non-ideality on, legs coupled (the default) and independent (about 75 s)
+	for c in mbc lqr; do \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) --set trace=none --out $(OUT)/rig_sect5_$$c.h5 --overwrite \
+	    --json > $(OUT)/rig_sect5_$$c.json; \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) $(SECT5_FRICTION) --set trace=none \
+	    --out $(OUT)/rig_sect5_$${c}_friction.h5 --overwrite --json > $(OUT)/rig_sect5_$${c}_friction.json; \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml $(SECT5_RIG) --set "experiments.crouch_to_stand.initial_deg=$(SECT5_START_B)" \
+	    --set trace=none --out $(OUT)/rig_sect5_$${c}_b.h5 --overwrite --json > $(OUT)/rig_sect5_$${c}_b.json; \
+	  for f in $(SECT5_SCAN); do \
+	    $(ORTHOSIS) viability --model $(OUT)/model.h5 --controller configs/paper/$$c.yaml --config configs/paper/viability.yaml \
+	      --set 'grid.knee_deg=[-60.0,0.0]' --set 'grid.hip_deg=[60.0,100.0]' --set grid.hip_points=9 \
+	      --model-set friction.knee_coulomb_nm=$$(python3 -c "print(0.6882*$$f)") \
+	      --model-set friction.hip_coulomb_nm=$$(python3 -c "print(0.6038*$$f)") \
+	      --out $(OUT)/sect5_scan_$${c}_x$$f.h5 --overwrite --json > $(OUT)/sect5_scan_$${c}_x$$f.json || exit 1; \
+	  done; \
+	done
+	$(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
+	  --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=10 $(SECT5_CHATTER) \
+	  --set trace=none --out $(OUT)/rig_osc_mbc.h5 --overwrite --json > $(OUT)/rig_osc_mbc.json
+	for k in rigid independent; do \
+	  $(ORTHOSIS) run-rig --model $(OUT)/model.h5 --controller configs/paper/mbc.yaml -e crouch-to-stand \
+	    --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=30 --set truth.legs.coupling=$$k \
+	    --set trace=none --out $(OUT)/rig_long_mbc_$$k.h5 --overwrite --json > $(OUT)/rig_long_mbc_$$k.json; \
+	  echo $$? > $(OUT)/rig_long_mbc_$$k.rc; \
 	done
 	# identification from the shipped datasets (Sect. 2.3-2.6), then Eq. 11 again
 	$(ORTHOSIS) identify-ankle --data datasets/ankle_load.h5 --config configs/identify/ankle.yaml \
