@@ -28,14 +28,14 @@ ROBUST_SET :=
 else
 ROBUST_SET := --set map.grid.knee_points=7 --set map.grid.hip_points=17 --set map.draws=50
 endif
-# The savable map (orthosis savable, trajectory optimisation per start): coarse by default (a 7 x 9 grid
+# The savable map (orthosis savable, trajectory optimisation per start): coarse by default (a 5 x 9 grid
 # over the same ranges), SAVABLE=fine for the 13 x 33 grid of configs/paper/savable.yaml (see
 # docs/savable.md for its wall time).
 SAVABLE ?= coarse
 ifeq ($(SAVABLE),fine)
 SAVABLE_SET :=
 else
-SAVABLE_SET := --set grid.knee_points=7 --set grid.hip_points=9
+SAVABLE_SET := --set grid.knee_points=5 --set grid.hip_points=9 --set chunk_cells=5
 endif
 PAPER_MODEL := configs/paper/model.yaml
 # the controllers compared on the shipped model: the paper's, pole placement's and the designs
@@ -190,7 +190,7 @@ reproduce: $(STAMP)
 	  --out $(OUT)/savable.h5 --plot $(OUT)/savable.png --overwrite --json > $(OUT)/savable.json
 	for c in $(COMPARED); do \
 	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml \
-	    $(SAVABLE_SET) --out $(OUT)/sav_cmp_$$c.h5 --overwrite --json > $(OUT)/sav_cmp_$$c.json || exit 1; \
+	    $(SAVABLE_SET) --out $(OUT)/sav_cmp_$$c.h5 --plot $(OUT)/sav_cmp_$$c.png --overwrite --json > $(OUT)/sav_cmp_$$c.json || exit 1; \
 	done
 	# Appendix 2's MBC gains recovered inside Eq. 22's rounding, Eq. 25 tested for LQR weights, and the
 	# recovered gains run beside Eq. 22's (about 13 s; all the steps of issue 15 together: 99-108 s in two measured runs on 2 shared cores)

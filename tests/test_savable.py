@@ -166,13 +166,25 @@ def test_every_start_a_controller_stands_up_within_the_limit_is_savable_or_undec
     assert all(v in (SAVABLE, UNDECIDED, UNVERIFIED) for v in verdicts.values())
 
 
-def test_two_shards_merge_into_the_map_of_one_run(paper_dir: Path, tmp_path: Path) -> None:
-    grid = ["--set", "grid.knee_points=2", "--set", "grid.hip_points=1", "--set", "grid.knee_deg=[-10.0,-5.0]"]
-    grid += ["--set", "grid.hip_deg=[10.0,10.0]", "--set", "chunk_cells=1"]
-    base = ["savable", "--model", str(paper_dir / "model.yaml"), "--config", str(paper_dir / "savable.yaml"), *grid]
-    one = tmp_path / "one.h5"
-    r = _invoke(*base, "--out", str(one), "--workers", "2", "--json")
+GRID = ["--set", "grid.knee_points=2", "--set", "grid.hip_points=1", "--set", "grid.knee_deg=[-10.0,-5.0]"]
+GRID += ["--set", "grid.hip_deg=[10.0,10.0]", "--set", "chunk_cells=1"]
+
+
+@pytest.fixture(scope="module")
+def two_cell_map(paper_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``savable.h5`` of two starts near upright, in a results folder of its own, written by the command."""
+    d = tmp_path_factory.mktemp("savable")
+    base = ["savable", "--model", str(paper_dir / "model.yaml"), "--config", str(paper_dir / "savable.yaml"), *GRID]
+    r = _invoke(*base, "--out", str(d / "savable.h5"), "--workers", "2", "--json")
     assert r.exit_code == 0, r.output
+    (d / "savable.json").write_text(r.stdout)
+    return d / "savable.h5"
+
+
+def test_two_shards_merge_into_the_map_of_one_run(paper_dir: Path, tmp_path: Path, two_cell_map: Path) -> None:
+    grid = GRID
+    base = ["savable", "--model", str(paper_dir / "model.yaml"), "--config", str(paper_dir / "savable.yaml"), *grid]
+    one = two_cell_map
     shards = []
     for k in (1, 2):
         p = tmp_path / f"s{k}.h5"
@@ -197,3 +209,44 @@ def test_two_shards_merge_into_the_map_of_one_run(paper_dir: Path, tmp_path: Pat
     assert r.exit_code == 0, r.output
     r = _invoke("merge", str(shards[0]), str(other), "--out", str(tmp_path / "bad.h5"))
     assert r.exit_code == 2 and "different map" in r.output
+
+
+def test_the_report_gives_each_controller_its_fraction_of_the_possible(paper_dir: Path, two_cell_map: Path) -> None:
+    from orthosis_cli.jobs.report import section_savable
+
+    d = two_cell_map.parent
+    vb_args = ["viability", "--model", str(paper_dir / "model.yaml"), "--config", str(paper_dir / "viability.yaml")]
+    for name in ("paper_mbc", "paper_lqr"):
+        ctl = paper_dir / f"{name.split('_')[1]}.yaml"
+        r = _invoke(*vb_args, *GRID, "--controller", str(ctl), "--out", str(d / f"sav_cmp_{name}.h5"), "--overwrite")
+        assert r.exit_code == 0, r.output
+    smap = read_savable(two_cell_map)
+    lines = section_savable(d)
+    text = "\n".join(lines)
+    n_sav = int((smap.outcome == 0).sum())
+    assert f"savable {100 * smap.fractions['savable']:.1f}%" in text
+    rows = [ln for ln in lines if ln.startswith("| MBC | paper's") or ln.startswith("| LQR structure | paper's")]
+    assert len(rows) == 2
+    for row, name in zip(rows, ("paper_mbc", "paper_lqr"), strict=True):
+        saved = _saved_by(
+            model_of(paper_dir),
+            paper_dir / f"{name.split('_')[1]}.yaml",
+            _two_cell_vcfg(paper_dir),
+            np.array([-10.0, -5.0]),
+            np.array([10.0, 10.0]),
+        )
+        both = int((saved & (smap.outcome.ravel() == 0)).sum())
+        assert f"({both} of {n_sav})" in row
+        assert row.split("|")[5].strip() == "0"  # no start a controller stands up is called infeasible
+
+
+def model_of(paper_dir: Path) -> Model:
+    from orthosis_cli.model.io import load_model
+
+    return load_model(paper_dir / "model.yaml")
+
+
+def _two_cell_vcfg(paper_dir: Path) -> vb.ViabilityConfig:
+    from orthosis_cli.config import load
+
+    return load(vb.ViabilityConfig, paper_dir / "viability.yaml", [g for g in GRID if g != "--set"])

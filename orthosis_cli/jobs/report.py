@@ -639,8 +639,8 @@ def section_savable(out: Path) -> list[str]:
     lines += [
         "",
         "| structure | controller | stands up (viable, settled, within the limit) | fraction of the possible "
-        "| cells it stands up that savable calls infeasible |",
-        "| --- | --- | --- | --- | --- |",
+        "| cells it stands up that savable calls infeasible | map |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for structure, rows in COMPARED.items():
         for name, label in rows:
@@ -653,7 +653,8 @@ def section_savable(out: Path) -> list[str]:
             both = int((saved & savable).sum())
             wrong = int((saved & (smap.outcome == 1)).sum())
             share = f"{100 * both / n_sav:.1f}% ({both} of {n_sav})" if n_sav else "n/a"
-            lines.append(f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} |")
+            link = f"[map](sav_cmp_{name}.png)" if (out / f"sav_cmp_{name}.png").exists() else ""
+            lines.append(f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {link} |")
     lines += [
         "",
         "A start a controller stands up within the limit is a feasible point of its savable problem, so the last "
