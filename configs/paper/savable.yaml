@@ -32,9 +32,9 @@ solver:                     # IPOPT (with MUMPS), as CasADi ships it
   max_iter: 3000
   tol: 1.0e-6
   constraint_tol: 1.0e-6
-  cold_retry: true          # a failed warm start is solved again from the cold guess
-  backoff_knee_deg: 0.1     # the replayed problem keeps this margin to the knee threshold,
-  backoff_zmp_m: 0.002      #   to the support region's edges
+  cold_retry: true          # a warm start that finds no optimum is solved again from the cold guess
+  backoff_knee_deg: 0.1     # an optimum that fails its replay is re-solved with this margin to the knee
+  backoff_zmp_m: 0.002      #   threshold, to the support region's edges
   backoff_band_deg: 0.1     #   and to the final settling band
 # Every optimum is re-run interval by interval on the compiled RK4 (the viability engine's step)
 replay:

@@ -71,17 +71,31 @@ def _transcription(model: Model, cfg: SavableConfig) -> Transcription:
     return _CACHE[key]
 
 
+def _confirm(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solution, Any, int, float]:
+    """Replay an optimum; if it rides a threshold too closely, re-solve with the margins from it and replay that."""
+    rep = replay(tr.model, tr.cfg, sol)
+    if rep.passed:
+        return True, sol, rep, 0, 0.0
+    tight = tr.solve(x0, sol.w, backoff=True)
+    if tight.succeeded:
+        rep2 = replay(tr.model, tr.cfg, tight)
+        if rep2.passed:
+            return True, tight, rep2, tight.iterations, tight.seconds
+    return False, sol, rep, tight.iterations, tight.seconds
+
+
 def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int, Solution, Any, int, float]:
     """Solve one start: ``(outcome, the solution kept, its replay or None, total iterations, seconds)``.
 
-    1. The problem with the back-off margins, from the solved neighbour ``warm`` (or the cold guess):
-       a confirmed optimum makes the cell savable.
-    2. Otherwise, when ``solver.cold_retry`` is set, the problem with the exact thresholds from the
-       cold guess.  A confirmed optimum still makes the cell savable; IPOPT's local infeasibility
-       here (and in step 1 when that was the verdict there too) makes it infeasible; anything else
-       leaves it undecided, or unverified when an optimum failed its replay.
+    1. The problem on the exact thresholds, from the solved neighbour ``warm`` or the cold guess.
+    2. An optimum is replayed.  One that fails the replay (an optimum rides its constraints, and the
+       replay samples between the collocation points) is solved again from itself with the back-off
+       margins, and that is replayed: savable if either passes, unverified if neither does.
+    3. When step 1 started from a neighbour and found no optimum, and ``solver.cold_retry`` is set,
+       steps 1-2 run again from the cold guess, and that decides.
 
-    So an ``infeasible`` verdict is always one on the thresholds themselves, never on the margins.
+    IPOPT's local infeasibility on the exact thresholds makes a cell infeasible; anything else that
+    finds no optimum leaves it undecided.  So the verdict is never one on the margins.
 
     Parameters
     ----------
@@ -92,33 +106,23 @@ def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int
     warm : Solution, optional
         A neighbour's solution to start from.
     """
-    attempts: list[tuple[Array | None, bool]] = [(warm.w if warm is not None else None, True)]
-    if tr.cfg.solver.cold_retry:
-        attempts.append((None, False))
+    starts: list[Array | None] = [warm.w if warm is not None else None]
+    if warm is not None and tr.cfg.solver.cold_retry:
+        starts.append(None)
     iterations, seconds = 0, 0.0
-    kept: Solution | None = None
-    kept_replay = None
-    verdicts = []
-    for w0, backoff in attempts:
-        sol = tr.solve(x0, w0, backoff=backoff)
+    sol: Solution | None = None
+    for w0 in starts:
+        sol = tr.solve(x0, w0, backoff=False)
         iterations += sol.iterations
         seconds += sol.seconds
         if sol.succeeded:
-            rep = replay(tr.model, tr.cfg, sol)
-            if rep.passed:
-                return SAVABLE, sol, rep, iterations, seconds
-            verdicts.append(UNVERIFIED)
-            kept, kept_replay = sol, rep
-        else:
-            verdicts.append(INFEASIBLE_CODE if sol.status == INFEASIBLE else UNDECIDED)
-            if kept is None or kept_replay is None:
-                kept = sol
-    assert kept is not None
-    if UNVERIFIED in verdicts:
-        return UNVERIFIED, kept, kept_replay, iterations, seconds
-    # the last attempt is the one on the exact thresholds (or the only one)
-    code = INFEASIBLE_CODE if verdicts[-1] == INFEASIBLE_CODE else UNDECIDED
-    return code, kept, None, iterations, seconds
+            ok, kept, rep, it, sec = _confirm(tr, x0, sol)
+            iterations += it
+            seconds += sec
+            return (SAVABLE if ok else UNVERIFIED), kept, rep, iterations, seconds
+    assert sol is not None
+    code = INFEASIBLE_CODE if sol.status == INFEASIBLE else UNDECIDED
+    return code, sol, None, iterations, seconds
 
 
 def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
@@ -157,5 +161,7 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
             res["peak_torque_nm"][i] = float(np.abs(sol.u).max())
             res["x"][i] = sol.x
             res["u"][i] = sol.u
-            warm = sol
+        # only the cell just before is a neighbour worth starting from: inside a region nothing saves,
+        # a cold start is the one attempt, not a second after a stale warm start
+        warm = sol if code == SAVABLE else None
     return task.index, res

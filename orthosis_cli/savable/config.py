@@ -83,10 +83,10 @@ class CollocationConfig:
 class SolverConfig:
     """IPOPT's limits.  ``constraint_tol`` is the constraint violation IPOPT accepts (rad, Nm, N m).
 
-    ``cold_retry`` solves a cell again from the default guess when the warm start from its neighbour
-    did not succeed, before calling it infeasible or undecided.  The ``backoff_*`` margins tighten
-    the knee, ZMP and final-band constraints of the problem whose solution is replayed: an optimum
-    rides its constraints, and the replay samples between the collocation points.
+    ``cold_retry`` solves a cell again from the cold guess when the warm start from its neighbour
+    found no optimum, before calling it infeasible or undecided.  The ``backoff_*`` margins tighten
+    the knee, ZMP and final-band constraints when an optimum on the exact thresholds fails its
+    replay: an optimum rides its constraints, and the replay samples between the collocation points.
     """
 
     max_iter: int = 3000
