@@ -639,8 +639,8 @@ def section_savable(out: Path) -> list[str]:
     lines += [
         "",
         "| structure | controller | stands up (viable, settled, within the limit) | fraction of the possible "
-        "| cells it stands up that savable calls infeasible | map |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| cells it stands up that savable calls infeasible | cells it stands up left undecided or unverified | map |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for structure, rows in COMPARED.items():
         for name, label in rows:
@@ -652,12 +652,14 @@ def section_savable(out: Path) -> list[str]:
                 continue
             both = int((saved & savable).sum())
             wrong = int((saved & (smap.outcome == 1)).sum())
+            limbo = int((saved & np.isin(smap.outcome, (2, 3))).sum())
             share = f"{100 * both / n_sav:.1f}% ({both} of {n_sav})" if n_sav else "n/a"
             link = f"[map](sav_cmp_{name}.png)" if (out / f"sav_cmp_{name}.png").exists() else ""
-            lines.append(f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {link} |")
+            row = f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {limbo} | {link} |"
+            lines.append(row)
     lines += [
         "",
-        "A start a controller stands up within the limit is a feasible point of its savable problem, so the last "
+        "A start a controller stands up within the limit is a feasible point of its savable problem, so the infeasible "
         "column must be 0; a start it stands up that savable leaves undecided or unverified is counted in neither "
         "share.",
     ]

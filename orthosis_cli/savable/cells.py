@@ -72,16 +72,24 @@ def _transcription(model: Model, cfg: SavableConfig) -> Transcription:
 
 
 def _confirm(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solution, Any, int, float]:
-    """Replay an optimum; if it rides a threshold too closely, re-solve with the margins from it and replay that."""
+    """Replay an optimum; if it fails, re-solve with the margins (from it, then cold) and replay those.
+
+    From the optimum itself the margin solve takes a fraction of a second; the cold one is slower but
+    lands elsewhere more often (on one start of the coarse map it was the only one that passed).
+    """
     rep = replay(tr.model, tr.cfg, sol)
     if rep.passed:
         return True, sol, rep, 0, 0.0
-    tight = tr.solve(x0, sol.w, backoff=True)
-    if tight.succeeded:
-        rep2 = replay(tr.model, tr.cfg, tight)
-        if rep2.passed:
-            return True, tight, rep2, tight.iterations, tight.seconds
-    return False, sol, rep, tight.iterations, tight.seconds
+    iterations, seconds = 0, 0.0
+    for w0 in (sol.w, None):
+        tight = tr.solve(x0, w0, backoff=True)
+        iterations += tight.iterations
+        seconds += tight.seconds
+        if tight.succeeded:
+            rep2 = replay(tr.model, tr.cfg, tight)
+            if rep2.passed:
+                return True, tight, rep2, iterations, seconds
+    return False, sol, rep, iterations, seconds
 
 
 def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int, Solution, Any, int, float]:
@@ -89,8 +97,9 @@ def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int
 
     1. The problem on the exact thresholds, from the solved neighbour ``warm`` or the cold guess.
     2. An optimum is replayed.  One that fails the replay (an optimum rides its constraints, and the
-       replay samples between the collocation points) is solved again from itself with the back-off
-       margins, and that is replayed: savable if either passes, unverified if neither does.
+       replay samples between the collocation points) is solved again with the back-off margins, from
+       itself and then from the cold guess, and those are replayed: savable if any passes, unverified
+       if none does.
     3. When step 1 started from a neighbour and found no optimum, and ``solver.cold_retry`` is set,
        steps 1-2 run again from the cold guess, and that decides.
 
