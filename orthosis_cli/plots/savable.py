@@ -47,7 +47,7 @@ def savable_figure(smap: Any, path: str | Path, title: str = "") -> Path:
     fr = smap.fractions
     undecided = fr.get("undecided", 0) + fr.get("unverified", 0)
     ax.set_title(
-        f"savable starts {title}: {100 * fr.get('savable', 0):.0f}% savable, "
+        f"savable starts{' ' + title if title else ''}: {100 * fr.get('savable', 0):.0f}% savable, "
         f"{100 * fr.get('infeasible', 0):.0f}% not, {100 * undecided:.0f}% undecided",
         fontsize=9,
     )
