@@ -73,14 +73,14 @@ def identity(model: Model, cfg: SavableConfig) -> dict[str, Any]:
 
 
 def fractions(outcome: Array) -> dict[str, float]:
-    """Share of the cells by outcome name (the code-4 gap and not-done cells excluded from the names).
+    """Share of the computed cells by outcome name (a shard's cells of other shards are not counted).
 
     Parameters
     ----------
     outcome : ndarray
-        Outcome codes, any shape.
+        Outcome codes, any shape; -1 marks a cell another shard computes.
     """
-    n = max(outcome.size, 1)
+    n = max(int(np.count_nonzero(outcome != NOT_DONE)), 1)
     return {name: float(np.count_nonzero(outcome == code)) / n for code, name in enumerate(OUTCOME_NAMES) if name}
 
 
