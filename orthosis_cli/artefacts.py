@@ -360,11 +360,29 @@ def _check_kind(path: Path, found: str | None, version: Any, expected: str | Seq
     allowed = [expected] if isinstance(expected, str) else list(expected)
     if found is not None and found not in allowed:
         raise ArtefactError(f"{path}: is of kind {found}, expected {' or '.join(allowed)}")
-    if version is not None and int(version) > SCHEMA_VERSION:
+    if version is None:
+        return
+    number = _schema_number(path, version)
+    if number > SCHEMA_VERSION:
         raise ArtefactError(
             f"{path}: schema_version {version} is newer than this tool supports ({SCHEMA_VERSION}); "
             "upgrade orthosis-cli"
         )
+
+
+def _schema_number(path: Path, version: Any) -> int:
+    # a hand-edited header can hold anything ('1e3', '', a list, 1.5, True): each is damage, not a crash
+    if hasattr(version, "item") and getattr(version, "shape", None) == ():
+        version = version.item()
+    if isinstance(version, float) and version.is_integer():
+        version = int(version)
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise ArtefactError(
+            f"{path}: schema_version: expected a whole number (this tool writes {SCHEMA_VERSION}), got {version!r:.40}"
+        )
+    if version < 1:
+        raise ArtefactError(f"{path}: schema_version: expected a whole number >= 1, got {version}")
+    return version
 
 
 @contextlib.contextmanager

@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
-from orthosis_cli.errors import OrthosisError
+from orthosis_cli.config import FieldError
+from orthosis_cli.errors import ConfigError, OrthosisError
 from orthosis_cli.interrupts import Terminated
 
 if TYPE_CHECKING:
@@ -195,6 +196,11 @@ def cli_errors(debug: bool) -> Iterator[None]:
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     except (typer.Exit, typer.Abort):
         raise
+    except FieldError as exc:  # a code default checked outside a file: a limit (ORTHOSIS_LIMIT_*) set below it
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"error: built-in default {exc.key}: {exc.message}", err=True)
+        raise typer.Exit(ConfigError.exit_code) from None
     except PermissionError as exc:  # a file the checks before the work could not foresee: still the user's
         if debug:
             traceback.print_exc()

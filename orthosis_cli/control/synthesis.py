@@ -28,7 +28,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli import artefacts
+from orthosis_cli import artefacts, limits
 from orthosis_cli.config import FieldError, dump_yaml, require
 from orthosis_cli.control.controllers import (
     MBC_GAIN_NAMES,
@@ -93,6 +93,8 @@ class PolePlacementConfig:
 
     def __post_init__(self) -> None:
         require(self.starts >= 1, "starts", f"must be >= 1, got {self.starts}")
+        limits.guard("starts", self.starts, "starts", f"starts {self.starts}")
+        limits.guard("candidates", self.sampling_budget, "sampling_budget", f"sampling_budget {self.sampling_budget}")
         lo, hi = self.bounds
         if not lo < hi:
             raise FieldError("bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")

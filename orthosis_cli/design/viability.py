@@ -29,6 +29,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import limits
 from orthosis_cli.config import FieldError, positive, require
 from orthosis_cli.control.controllers import ControllerSpec
 from orthosis_cli.control.objective import ObjectiveConfig
@@ -162,7 +163,15 @@ class DesignConfig:
     def __post_init__(self) -> None:
         positive(self.torque_limit_nm, "torque_limit_nm")
         positive(self.duration_s, "duration_s")
-        n = self.duration_s / self.engine.dt_s
+        n = limits.steps(self.duration_s, self.engine.dt_s)
+        limits.guard("steps", n, "engine.dt_s", f"duration_s {self.duration_s:g} / engine.dt_s {self.engine.dt_s:g}")
+        per_candidate = self.grid.n_cells * max(1, self.robust.draws) * n
+        limits.guard(
+            "work",
+            per_candidate,
+            "grid",
+            f"one candidate's {self.grid.n_cells} cells x {max(1, self.robust.draws)} draws x {n:.3g} steps",
+        )
         require(
             abs(n - round(n)) < 1e-6, "duration_s", f"must be a whole number of steps engine.dt_s={self.engine.dt_s:g}"
         )

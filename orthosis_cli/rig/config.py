@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal, Optional
 
+from orthosis_cli import limits
 from orthosis_cli.config import FieldError, load, non_negative, positive, require
 from orthosis_cli.model.params import ModelParams
 
@@ -391,6 +392,11 @@ class RigConfig:
         if not 1 <= self.e2e_max_delta_counter <= 14:
             raise FieldError("e2e_max_delta_counter", "must be in [1, 14] (4-bit counter)")
         require(self.chunk_periods >= 1, "chunk_periods", "must be >= 1")
+        crouch = self.experiments.crouch_to_stand.duration_s
+        periods = crouch * self.control_rate_hz
+        what = f"experiments.crouch_to_stand.duration_s {crouch:g} at control_rate_hz {self.control_rate_hz:g}"
+        limits.guard("samples", periods, "control_rate_hz", what)
+        limits.guard("steps", periods * self.substeps, "substeps", f"{what} x substeps {self.substeps}")
 
     @property
     def period_s(self) -> float:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import limits
 from orthosis_cli.config import FieldError, non_negative, positive, require
 from orthosis_cli.model.plant import PlantOptions
 from orthosis_cli.sim.metrics import MetricThresholds
@@ -146,6 +147,13 @@ class SavableConfig:
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
         positive(self.torque_limit_nm, "torque_limit_nm")
+        dt = self.replay.dt_s
+        limits.guard(
+            "steps",
+            limits.steps(self.duration_s, dt),
+            "replay.dt_s",
+            f"duration_s {self.duration_s:g} / replay.dt_s {dt:g}",
+        )
         require(self.chunk_cells >= 1, "chunk_cells", f"must be at least 1, got {self.chunk_cells}")
         if self.plant.torque_limit_nm is not None:
             raise FieldError("plant.torque_limit_nm", "must be null here: the limit is torque_limit_nm, a constraint")

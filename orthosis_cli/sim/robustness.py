@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import limits
 from orthosis_cli.config import FieldError, non_negative, positive, require
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ConfigError
@@ -240,7 +241,20 @@ class RobustnessConfig:
     def __post_init__(self) -> None:
         require(self.cells in ("crouch", "grid"), "cells", f"expected crouch or grid, got {self.cells!r}")
         positive(self.duration_s, "duration_s")
-        n = self.duration_s / self.engine.dt_s
+        n = limits.steps(self.duration_s, self.engine.dt_s)
+        limits.guard("steps", n, "engine.dt_s", f"duration_s {self.duration_s:g} / engine.dt_s {self.engine.dt_s:g}")
+        cells = self.grid.n_cells if self.cells == "grid" else 1
+        limits.guard(
+            "work",
+            cells * self.runs_per_cell() * n,
+            "criteria",
+            f"{cells} cells x {self.runs_per_cell()} runs x {n:.3g} steps",
+        )
+        if self.map.enabled:
+            m = self.map.grid.n_cells * self.map.draws
+            limits.guard(
+                "work", m * n, "map", f"{self.map.grid.n_cells} cells x {self.map.draws} draws x {n:.3g} steps"
+            )
         require(abs(n - round(n)) < 1e-6, "duration_s", f"must be a whole number of steps of {self.engine.dt_s:g} s")
         for name in self.only:
             require(name in CRITERIA, "only", f"expected criteria among {', '.join(CRITERIA)}, got {name!r}")
@@ -256,6 +270,21 @@ class RobustnessConfig:
     def n_steps(self) -> int:
         """The horizon in steps."""
         return round(self.duration_s / self.engine.dt_s)
+
+    def runs_per_cell(self) -> int:
+        """Trajectories per cell over every enabled criterion (an estimate for the resource guard)."""
+        c = self.criteria
+        runs = {
+            "model": c.model.levels * 20,
+            "identified": c.identified.draws,
+            "sensor_noise": c.sensor_noise.levels * c.sensor_noise.repetitions,
+            "torque_noise": c.torque_noise.levels * c.torque_noise.repetitions,
+            "lag": c.lag.levels,
+            "delay": c.delay.levels,
+            "pushes": c.pushes.runs,
+            "saturation": 1,
+        }
+        return max(1, sum(runs[name] for name in self.active()))
 
     def active(self) -> list[str]:
         """The criteria that run: ``only`` (when given) among the enabled ones, in table order."""

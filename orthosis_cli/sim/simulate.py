@@ -20,7 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli import artefacts
+from orthosis_cli import artefacts, limits
 from orthosis_cli.config import FieldError, finite, positive, require
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
@@ -76,6 +76,10 @@ class InitialCondition:
         return np.array([q1, knee, hip, *np.radians(self.velocities_deg_s)])
 
 
+#: bytes per output sample: states, accelerations, torques, momentum, ZMP and the signals, float64 (an estimate)
+SAMPLE_BYTES = 8 * 40
+
+
 @dataclass(frozen=True)
 class IntegratorSettings:
     """``rk4``: fixed step ``dt_s`` (the viability engine's scheme); others: scipy ``solve_ivp``."""
@@ -92,6 +96,10 @@ class IntegratorSettings:
         positive(self.atol, "atol")
         positive(self.sample_rate_hz, "sample_rate_hz")
         if self.method == "rk4":
+            per_sample = 1.0 / (self.sample_rate_hz * self.dt_s)
+            limits.guard(
+                "steps", per_sample, "dt_s", f"one sample of 1/{self.sample_rate_hz:g} Hz at dt_s {self.dt_s:g} s"
+            )
             ratio = 1.0 / (self.sample_rate_hz * self.dt_s)
             require(
                 abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1,
@@ -114,6 +122,22 @@ class SimulateConfig:
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
         n = self.duration_s * self.integrator.sample_rate_hz
+        rate = self.integrator.sample_rate_hz
+        limits.guard("samples", n + 1, "integrator.sample_rate_hz", f"duration_s {self.duration_s:g} at {rate:g} Hz")
+        limits.guard(
+            "memory_mb",
+            (n + 1) * SAMPLE_BYTES / 2**20,
+            "integrator.sample_rate_hz",
+            f"the trajectory of duration_s {self.duration_s:g} at {rate:g} Hz",
+        )
+        if self.integrator.method == "rk4":
+            dt = self.integrator.dt_s
+            limits.guard(
+                "steps",
+                limits.steps(self.duration_s, dt),
+                "integrator.dt_s",
+                f"duration_s {self.duration_s:g} / integrator.dt_s {dt:g}",
+            )
         if abs(n - round(n)) > 1e-6:
             raise FieldError(
                 "duration_s", f"must be a whole number of samples at {self.integrator.sample_rate_hz:g} Hz"

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli import limits
 from orthosis_cli.config import FieldError, positive, require
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ConfigError
@@ -63,6 +64,12 @@ class GridConfig:
             require(lo <= hi, name, f"expected [low, high] with low <= high, got {[lo, hi]}")
         require(self.knee_points >= 1, "knee_points", f"must be at least 1, got {self.knee_points}")
         require(self.hip_points >= 1, "hip_points", f"must be at least 1, got {self.hip_points}")
+        limits.guard("cells", self.n_cells, "knee_points", f"a grid of {self.knee_points} x {self.hip_points} points")
+
+    @property
+    def n_cells(self) -> int:
+        """Cells of the grid: knee points x hip points."""
+        return self.knee_points * self.hip_points
 
     def axes(self) -> tuple[Array, Array]:
         """(knee_deg, hip_deg) grid axes."""
@@ -136,7 +143,9 @@ class ViabilityConfig:
 
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
-        n = self.duration_s / self.engine.dt_s
+        n = limits.steps(self.duration_s, self.engine.dt_s)
+        limits.guard("steps", n, "engine.dt_s", f"duration_s {self.duration_s:g} / engine.dt_s {self.engine.dt_s:g}")
+        limits.guard("work", n * self.grid.n_cells, "grid", f"{self.grid.n_cells} cells x {n:.3g} steps")
         if abs(n - round(n)) > 1e-6:
             raise FieldError("duration_s", f"must be a whole number of steps engine.dt_s={self.engine.dt_s:g}")
         require(self.chunk_cells >= 1, "chunk_cells", f"must be at least 1, got {self.chunk_cells}")
