@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 OUT    ?= results
 ORTHOSIS := $(BIN)/orthosis
 
-.PHONY: all test lint format reproduce bench datasets clean venv
+.PHONY: all test lint format reproduce bench datasets clean venv fuzz
 
 # The designs on the nonlinear plant (synthesize --objective viability): coarse (a 7 x 17 design grid,
 # shorter searches) keeps make reproduce within a few minutes; DESIGN=fine designs on the default
@@ -81,6 +81,16 @@ venv: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# Many more fuzz examples and kill trials than make test runs: ORTHOSIS_FUZZ times each reader's and writer's
+# count (tests/fuzz_support.py); the examples tried and clean per reader go to $(OUT)/fuzz_report.json.
+FUZZ ?= 20
+fuzz: $(STAMP)
+	mkdir -p $(OUT)
+	rm -f $(OUT)/fuzz_report.json
+	ORTHOSIS_FUZZ=$(FUZZ) ORTHOSIS_FUZZ_REPORT=$(abspath $(OUT))/fuzz_report.json \
+	  $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_fuzz_readers.py tests/test_kill_during_write.py
+	cat $(OUT)/fuzz_report.json
 
 lint: $(STAMP)
 	$(BIN)/ruff check orthosis_cli tests benchmarks

@@ -35,6 +35,7 @@ from orthosis_cli.errors import (
     ArtefactError,
     ConfigError,
     InputNotFoundError,
+    OrthosisError,
     OutputExistsError,
     OutputNotWritableError,
 )
@@ -253,13 +254,86 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
     os.chmod(tmp_path, 0o666 & ~umask)
     try:
         yield tmp_path
-        # re-check: another process may have created it meanwhile
-        if final.exists() and not overwrite:
-            raise OutputExistsError(f"{final}: output exists (pass --overwrite to replace it)")
-        os.replace(tmp_path, final)
+        publish(tmp_path, final, overwrite)
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+def publish(tmp: Path, final: Path, overwrite: bool) -> None:
+    """Rename a finished ``tmp`` to ``final``; without ``overwrite``, never over a file that appeared meanwhile.
+
+    Two commands writing one output: with ``overwrite`` the last rename wins (each file whole); without
+    it the check and the rename are one step (a hard link fails on an existing name), so exactly one
+    wins and the other gets :class:`OutputExistsError` (exit 4), leaving the winner's file untouched.
+
+    Parameters
+    ----------
+    tmp : Path
+        The finished file, in the destination folder.
+    final : Path
+        The output.
+    overwrite : bool
+        Replace an existing ``final``.
+    """
+    if overwrite:
+        os.replace(tmp, final)
+        return
+    try:
+        os.link(tmp, final)
+    except FileExistsError:
+        raise OutputExistsError(f"{final}: output exists (pass --overwrite to replace it)") from None
+    except OSError:  # a file system without hard links: the check and the rename, as close as they get
+        if final.exists():
+            raise OutputExistsError(f"{final}: output exists (pass --overwrite to replace it)") from None
+        os.replace(tmp, final)
+        return
+    os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def exclusive(path: str | Path, what: str) -> Iterator[Path]:
+    """Hold ``PATH.lock`` (an exclusive ``flock``) for a block; refuse with exit 4 if another process holds it.
+
+    The kernel drops the lock when its holder exits, even on SIGKILL, so a killed run leaves no stale
+    lock (only the empty file, which the next holder takes over); a finished holder removes the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to protect; the lock is ``path`` + ``.lock`` next to it.
+    what : str
+        What the holder is doing, for the refusal message.
+    """
+    import fcntl
+
+    lock = Path(str(path) + ".lock")
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise OutputNotWritableError(f"{lock}: cannot create the lock file ({exc.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise OutputExistsError(
+                f"{path}: another process is {what} (it holds {lock.name}); wait for it, or stop it first"
+            ) from None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the holder removed the file between our open and our lock: lock the new one
+    try:
+        yield lock
+    finally:
+        # removed while still held, so a process that opened the old file sees the change and retries
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(fd)
 
 
 @contextlib.contextmanager
@@ -385,6 +459,15 @@ def _schema_number(path: Path, version: Any) -> int:
     return version
 
 
+def _raised_in_h5py(exc: BaseException) -> bool:
+    tb = exc.__traceback__
+    last = None
+    while tb is not None:
+        last = tb.tb_frame.f_code.co_filename
+        tb = tb.tb_next
+    return last is not None and ("h5py" in last.replace("\\", "/").split("/") or "/h5py/" in last)
+
+
 @contextlib.contextmanager
 def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> Iterator[Any]:
     """Open an HDF5 artefact for reading, checking its kind and schema version.
@@ -411,6 +494,14 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
             raise ArtefactError(f"{p}: HDF5 file has no 'kind' attribute; not an orthosis-cli artefact")
         _check_kind(p, str(kind), fh.attrs.get("schema_version"), expected)
         yield fh
+    except Exception as exc:
+        # damage found while reading (a file copied half-way, flipped bits) surfaces as whatever h5py
+        # raises: a bare OSError, KeyError, RuntimeError or IndexError from inside h5py; only those are
+        # turned into exit 3, an error of this tool's own code is left as it is
+        if isinstance(exc, OrthosisError) or not _raised_in_h5py(exc):
+            raise
+        detail = str(exc).strip("\"'")[:120]
+        raise ArtefactError(f"{p}: damaged HDF5 file ({type(exc).__name__}: {detail})") from None
     finally:
         fh.close()
 
@@ -523,4 +614,6 @@ def _plain(v: Any) -> Any:
         return v.tolist()
     if isinstance(v, bytes):
         return v.decode("utf-8", "replace")
+    if isinstance(v, str):  # a damaged attribute can decode to lone surrogates, which no terminal prints
+        return v.encode("utf-8", "replace").decode("utf-8")
     return v

@@ -90,6 +90,10 @@ def guard(name: str, amount: float, key: str, what: str) -> None:
         How the estimate was reached, e.g. ``duration_s 5 / engine.dt_s 1e-300``.
     """
     cap = limit(name)
+    try:
+        amount = float(amount)
+    except OverflowError:  # an int beyond any float (a grid of 1e308 points)
+        amount = math.inf
     if not amount <= cap:  # NaN is refused as well
         unit = LIMITS[name][1]
         raise FieldError(

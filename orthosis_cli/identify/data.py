@@ -15,7 +15,9 @@ Everything is SI once read: radians, Nm, seconds.  Every check raises
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -166,16 +168,15 @@ def _is_csv(path: Path) -> bool:
     return path.suffix.lower() in (".csv", ".txt")
 
 
-def _open_dataset(path: Path, experiment: str) -> Any:
-
-    cm = artefacts.open_h5(path, DATASET_KIND)
-    fh = cm.__enter__()
-    found = fh.attrs.get("experiment")
-    found = found.decode() if isinstance(found, bytes) else found
-    if found != experiment:
-        cm.__exit__(None, None, None)
-        raise ArtefactError(f"{path}: dataset is a '{found}' experiment, expected '{experiment}'")
-    return cm, fh
+@contextlib.contextmanager
+def _dataset(path: Path, experiment: str) -> Iterator[Any]:
+    # inside open_h5, so that damage found while reading (a bare OSError or KeyError of h5py) is exit 3
+    with artefacts.open_h5(path, DATASET_KIND) as fh:
+        found = fh.attrs.get("experiment")
+        found = found.decode() if isinstance(found, bytes) else found
+        if found != experiment:
+            raise ArtefactError(f"{path}: dataset is a '{found}' experiment, expected '{experiment}'")
+        yield fh
 
 
 def _h5_array(path: Path, fh: Any, name: str) -> Array:
@@ -209,13 +210,10 @@ def read_ankle(
         moment, angle = cols["moment_nm"], cols["angle_rad"]
         direction = cols.get("direction", np.sign(moment))
     else:
-        cm, fh = _open_dataset(p, "ankle-load")
-        try:
+        with _dataset(p, "ankle-load") as fh:
             moment = _h5_array(p, fh, "moment_nm")
             angle = _h5_array(p, fh, "angle_rad")
             direction = _h5_array(p, fh, "direction") if "direction" in fh else np.sign(moment)
-        finally:
-            cm.__exit__(None, None, None)
     if moment.shape != angle.shape or moment.ndim != 1:
         raise DataError(f"{src}: moment_nm {moment.shape} and angle_rad {angle.shape} must be 1-D of equal length")
     check_finite(src, "moment_nm", moment)
@@ -257,8 +255,7 @@ def read_shank(
             ang = cols["angle_rad"][sel]
             raw.append((f"{int(k)}", cols["t_s"][sel], ang, rel, 0))
     else:
-        cm, fh = _open_dataset(p, "shank-release")
-        try:
+        with _dataset(p, "shank-release") as fh:
             if "trials" not in fh or len(fh["trials"]) == 0:
                 raise DataError(f"{p}: missing group /trials (one subgroup per release trial)")
             for name in sorted(fh["trials"], key=lambda s: (len(s), s)):
@@ -276,8 +273,6 @@ def read_shank(
                         int(g.attrs.get("direction", 0)),
                     )
                 )
-        finally:
-            cm.__exit__(None, None, None)
     trials = []
     for name, t, ang, rel, direction in raw:
         where = f"trial {name}"
@@ -323,13 +318,10 @@ def read_thigh_torso(
         q = np.stack([cols["thigh_rad"], cols["hip_rad"]], axis=-1)
         u = np.stack([cols["knee_torque_nm"], cols["hip_torque_nm"]], axis=-1)
     else:
-        cm, fh = _open_dataset(p, "thigh-torso-excitation")
-        try:
+        with _dataset(p, "thigh-torso-excitation") as fh:
             t = _h5_array(p, fh, "t_s")
             q = _h5_array(p, fh, "q_rad")
             u = _h5_array(p, fh, "u_nm")
-        finally:
-            cm.__exit__(None, None, None)
     if t.ndim != 1 or q.shape != (t.size, 2) or u.shape != (t.size, 2):
         raise DataError(f"{src}: expected t_s (N,), q_rad (N, 2), u_nm (N, 2); got {t.shape}, {q.shape}, {u.shape}")
     check_finite(src, "t_s", t)

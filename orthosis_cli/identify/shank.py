@@ -162,6 +162,8 @@ def _prepare(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig) -> dict
         cols["qdd1"].append(thdd[keep])
         # the foot's torque on the shank is restoring: u1 = -M_a(theta)
         cols["u1"].append(-eq8(ankle, th[keep]))
+    if not cols["t"]:
+        raise DataError(f"{data.source}: no release trial to regress on (the data hold no samples)")
     out = {k: np.concatenate(v) for k, v in cols.items()}
     out["theta_star"] = np.array(theta_star)
     return out

@@ -279,7 +279,7 @@ class Model:
             k = np.degrees(np.broadcast_to(np.asarray(knee, dtype=float), q1.shape)[np.isnan(q1)])
             h = np.degrees(np.broadcast_to(np.asarray(hip, dtype=float), q1.shape)[np.isnan(q1)])
             raise ModelError(
-                f"no balanced ankle angle within [{lo:g}, {hi:g}] deg of upright for knee {k.flat[0]:.2f} deg, "
+                f"no balanced ankle angle within [{lo:g}, {hi:g}] deg of upright for knee {k.flat[0]:.6g} deg, "
                 f"hip {h.flat[0]:.2f} deg"
             )
         return q1

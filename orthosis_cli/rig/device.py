@@ -46,6 +46,7 @@ import can
 import numpy as np
 from numpy.typing import NDArray
 
+from orthosis_cli.errors import RigError
 from orthosis_cli.model import ModelParams
 from orthosis_cli.rig.config import RigConfig, Truth
 from orthosis_cli.rig.fixtures import FixtureName, Legs, leg_params
@@ -328,6 +329,13 @@ class Device:
                 self.qdd, zmp = self.legs.accel_and_zmp(self.q, self.qd, self.applied)
             else:
                 self.qdd = self.legs.accel(self.q, self.qd, self.applied, ext)
+            if not all(np.all(np.isfinite(a)) for a in (self.q, self.qd, self.qdd)):
+                # a stiff truth (huge friction or inertia scales) outruns the fixed step: no real rig does this
+                raise RigError(
+                    f"the simulated rig diverged at t={self.t:.3f} s (state not finite): the truth's parameters "
+                    f"are too stiff for substeps={self.cfg.substeps} at {1 / self.dt:g} Hz; raise substeps or "
+                    "check the truth file"
+                )
         if self.held:
             self.applied = np.zeros((2, 2))
         self.guard.account(self.applied)

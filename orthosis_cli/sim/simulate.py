@@ -52,10 +52,12 @@ class InitialCondition:
     velocities_deg_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        finite(self.knee_deg, "knee_deg")
-        finite(self.hip_deg, "hip_deg")
-        if self.ankle_deg is not None:
-            finite(self.ankle_deg, "ankle_deg")
+        for name in ("knee_deg", "hip_deg", "ankle_deg"):
+            value = getattr(self, name)
+            if value is not None:
+                finite(value, name)
+                # a joint angle is a direction: beyond a full turn either way it is a typo, not a start
+                require(abs(value) <= 360.0, name, f"must be within [-360, 360] deg of upright, got {value:g}")
         for i, v in enumerate(self.velocities_deg_s):
             finite(v, f"velocities_deg_s[{i}]")
 

@@ -10,10 +10,11 @@ must match for chunks to belong to one map is a :class:`RunIdentity`.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -294,7 +295,6 @@ def run(
     stop_after : int, optional
         Interrupt after this many chunks finished in this call.
     """
-    import h5py
 
     out = Path(out)
     part = partial_path(out)
@@ -306,6 +306,44 @@ def run(
             f"--shard {shard[0]}/{shard[1]}: this map has only {ident.n_chunks} chunks "
             f"(chunk_cells {cfg.chunk_cells}); no work for this shard"
         )
+    # one run at a time on a partial file: a second --resume (or a restart) is refused, not raced
+    with artefacts.exclusive(part, "computing this map"):
+        return _run_locked(
+            model,
+            controller,
+            controller_yaml,
+            cfg,
+            out,
+            part,
+            ident,
+            prov,
+            executor,
+            shard,
+            resume,
+            overwrite,
+            progress,
+            stop_after,
+        )
+
+
+def _run_locked(
+    model: Model,
+    controller: Controller,
+    controller_yaml: str,
+    cfg: ViabilityConfig,
+    out: Path,
+    part: Path,
+    ident: RunIdentity,
+    prov: Any,
+    executor: Any,
+    shard: tuple[int, int],
+    resume: bool,
+    overwrite: bool,
+    progress: Callable[[int, int], None] | None,
+    stop_after: int | None,
+) -> ViabilityRun:
+    import h5py
+
     if part.exists() and not resume:
         if not overwrite:
             raise OutputExistsError(
@@ -313,7 +351,7 @@ def run(
             )
         part.unlink()
     if resume and part.exists():
-        with h5py.File(part, "r") as fh:
+        with _open_partial(part) as fh:
             found = RunIdentity.from_attrs(fh.attrs, part)
             what = found.mismatch(ident)
             if what is not None:
@@ -371,10 +409,24 @@ def run(
             raise err from None
         fr = _write_fractions(fh)
         fh.attrs["complete"] = True
-    if out.exists() and overwrite:
-        out.unlink()
-    os.replace(part, out)
+    artefacts.publish(part, out, overwrite)
     return ViabilityRun(out=out, fractions=fr, chunks_run=finished, chunks_total=len(mine), shard=shard)
+
+
+@contextlib.contextmanager
+def _open_partial(part: Path) -> Iterator[Any]:
+    import h5py
+
+    try:
+        fh = h5py.File(part, "r")
+    except OSError:  # a run killed inside a write: its chunks cannot be trusted
+        raise ArtefactError(
+            f"{part}: damaged partial file (a run was killed while writing?); pass --overwrite to restart"
+        ) from None
+    try:
+        yield fh
+    finally:
+        fh.close()
 
 
 def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: bool = False) -> ViabilityRun:
@@ -394,7 +446,6 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
     overwrite : bool
         Replace an existing ``out``.
     """
-    import h5py
 
     if not shards:
         raise ConfigError("merge: no shard files given")
@@ -422,6 +473,7 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                 n_shards = n
             elif n != n_shards:
                 raise ConfigError(f"{sp}: shard {k}/{n} does not belong to a split into {n_shards} shards")
+            _check_shard_layout(fh, sp, found)
             done = fh["chunk_done"][()]
             for c in np.nonzero(done)[0]:
                 if int(c) in owner:
@@ -441,7 +493,7 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
         dst.attrs["shard"] = "1/1"
         first = True
         for sp in paths:
-            with h5py.File(sp, "r") as src:
+            with artefacts.open_h5(sp, VIABILITY_KIND) as src:
                 if first:
                     for name in ("knee_deg", "hip_deg"):
                         dst[name] = src[name][()]
@@ -467,6 +519,25 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
         fr = _write_fractions(dst)
         dst.attrs["complete"] = True
     return ViabilityRun(out=outp, fractions=fr, chunks_run=0, chunks_total=ident.n_chunks, shard=(1, 1))
+
+
+def _check_shard_layout(fh: Any, path: Path, ident: RunIdentity) -> None:
+    # the identity attributes can be intact while the datasets were damaged or edited: check the axes
+    # against the identity's hash and every per-cell dataset's shape before any of them is copied
+    for name in ("knee_deg", "hip_deg", "chunk_done", "outcome", *CELL_DATASETS):
+        if name not in fh:
+            raise ArtefactError(f"{path}: damaged viability shard (no /{name})")
+    knee, hip = np.asarray(fh["knee_deg"][()], dtype=float), np.asarray(fh["hip_deg"][()], dtype=float)
+    if knee.ndim != 1 or hip.ndim != 1 or _sha(knee.tobytes() + hip.tobytes()) != ident.grid_sha256:
+        raise ArtefactError(f"{path}: damaged viability shard (/knee_deg or /hip_deg differs from its grid_sha256)")
+    shape = (hip.size, knee.size)
+    for name in ("outcome", *CELL_DATASETS):
+        if fh[name].shape != shape:
+            raise ArtefactError(
+                f"{path}: damaged viability shard (/{name} has shape {fh[name].shape}, expected {shape})"
+            )
+    if fh["chunk_done"].shape != (ident.n_chunks,):
+        raise ArtefactError(f"{path}: damaged viability shard (/chunk_done is not {ident.n_chunks} chunks long)")
 
 
 def _read_flat(ds: Any, start: int, stop: int, nk: int) -> Array:
