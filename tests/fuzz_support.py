@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import faulthandler
 import json
 import os
 import signal
@@ -33,7 +34,7 @@ NAMES_THE_FILE = {2, 3, 7}  # one of the inputs given to verdict()
 #: exit codes after which a command keeps what it finished (run-rig's log of a faulted run)
 KEEPS_PARTIAL = {8, 130}
 #: seconds one example may take before it counts as a hang
-TIMEOUT_S = 30
+TIMEOUT_S = 15
 
 STATS: dict[str, list[int]] = {}
 
@@ -201,7 +202,10 @@ def apply_h5_edits(path: Path, edits: list[tuple[str, str, Any]]) -> None:
                     if name in fh.attrs:
                         del fh.attrs[name]
                 else:
-                    fh.attrs[name] = np.asarray(value) if isinstance(value, list) else value
+                    try:
+                        fh.attrs[name] = np.asarray(value) if isinstance(value, list) else value
+                    except (TypeError, OverflowError):  # 10**30 has no HDF5 integer type: store its text
+                        fh.attrs[name] = str(value)
                 continue
             if name not in fh or not isinstance(fh[name], h5py.Dataset):
                 continue
@@ -242,9 +246,12 @@ def time_limit(seconds: int = TIMEOUT_S) -> Iterator[None]:
 
     old = signal.signal(signal.SIGALRM, _raise)
     signal.alarm(seconds)
+    # a hang inside compiled code never returns to Python for the alarm: dump every stack and end the run
+    faulthandler.dump_traceback_later(2 * seconds, exit=True)
     try:
         yield
     finally:
+        faulthandler.cancel_dump_traceback_later()
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
 
@@ -279,7 +286,7 @@ def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:
     if len(errors) != 1:
         return f"exit {code} with {len(errors)} error lines: {res.stderr.strip()[-300:]}"
     line = errors[0]
-    if len(line) > 400:
+    if len(line) > 1000:  # an unknown key's message lists the allowed ones (up to ~600 characters)
         return f"exit {code}, error line of {len(line)} characters"
     if code in NAMES_THE_FILE and not any(str(f) in line or f.name in line for f in files):
         return f"exit {code} without naming {[f.name for f in files]}: {line}"

@@ -18,6 +18,7 @@ from pathlib import Path
 import h5py
 import pytest
 from fuzz_support import (
+    FACTOR,
     PAPER,
     ROOT,
     apply_h5_edits,
@@ -55,6 +56,7 @@ def fuzz(n: int) -> settings:
         deadline=None,
         suppress_health_check=list(HealthCheck),
         database=None,
+        derandomize=FACTOR == 1,  # make test: the same examples every run; make fuzz: new ones
         phases=[Phase.explicit, Phase.generate],  # no shrinking: a failing example is shown as found
     )
 
@@ -316,11 +318,12 @@ def _fuzz_h5(
         d = Path(tempfile.mkdtemp(dir=scratch))
         f = d / src.name
         how, what = mutation
-        if how == "bytes":
-            f.write_bytes(damage(raw, what))  # type: ignore[arg-type]
-        else:
-            shutil.copy(src, f)
-            apply_h5_edits(f, what)  # type: ignore[arg-type]
+        with time_limit():
+            if how == "bytes":
+                f.write_bytes(damage(raw, what))  # type: ignore[arg-type]
+            else:
+                shutil.copy(src, f)
+                apply_h5_edits(f, what)  # type: ignore[arg-type]
         out = d / out_name
         _run(reader, build(f, out), [f], out if out_name.endswith(".h5") else None)
         shutil.rmtree(d)
