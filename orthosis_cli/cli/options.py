@@ -189,7 +189,8 @@ def cli_errors(debug: bool) -> Iterator[None]:
     except OrthosisError as exc:
         if debug:
             traceback.print_exc()
-        typer.echo(f"error: {exc}", err=True)
+        # a damaged file's text can decode to lone surrogates, which no stream can print: show them as '?'
+        typer.echo(f"error: {exc}".encode("utf-8", "replace").decode("utf-8"), err=True)
         raise typer.Exit(exc.exit_code) from None
     except KeyboardInterrupt as exc:
         typer.echo("error: interrupted", err=True)
