@@ -463,6 +463,12 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
             if ident is None:
                 ident = found
                 config_text = str(fh.attrs.get("config", ""))
+                try:
+                    config_text.encode("utf-8")
+                except UnicodeEncodeError:
+                    raise ArtefactError(
+                        f"{sp}: damaged viability shard (its config attribute is not UTF-8 text)"
+                    ) from None
                 meta = {"chunk_cells": int(fh.attrs["chunk_cells"])}
             else:
                 what = ident.mismatch(found)
