@@ -283,6 +283,8 @@ def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:
     if code not in DOCUMENTED:
         return f"exit {code}: {res.stderr.strip()[-300:]}"
     errors = [ln for ln in res.stderr.strip().splitlines() if ln.startswith("error:")]
+    if code == 8 and not errors and "the device faulted" in res.stderr:
+        errors = [ln for ln in res.stderr.splitlines() if "the device faulted" in ln]  # run-rig's documented line
     if len(errors) != 1:
         return f"exit {code} with {len(errors)} error lines: {res.stderr.strip()[-300:]}"
     line = errors[0]

@@ -240,6 +240,11 @@ class RobustnessConfig:
 
     def __post_init__(self) -> None:
         require(self.cells in ("crouch", "grid"), "cells", f"expected crouch or grid, got {self.cells!r}")
+        for name in ("knee_deg", "hip_deg"):
+            value = getattr(self, name)
+            require(
+                math.isfinite(value) and abs(value) <= 360.0, name, f"must be within [-360, 360] deg, got {value!r}"
+            )
         positive(self.duration_s, "duration_s")
         n = limits.steps(self.duration_s, self.engine.dt_s)
         limits.guard("steps", n, "engine.dt_s", f"duration_s {self.duration_s:g} / engine.dt_s {self.engine.dt_s:g}")

@@ -469,7 +469,10 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                     raise ArtefactError(
                         f"{sp}: damaged viability shard (its config attribute is not UTF-8 text)"
                     ) from None
-                meta = {"chunk_cells": int(fh.attrs["chunk_cells"])}
+                cells = fh.attrs.get("chunk_cells")
+                if not isinstance(cells, (int, np.integer)) or int(cells) < 1:
+                    raise ArtefactError(f"{sp}: damaged viability shard (chunk_cells {cells!r:.40} is not a count)")
+                meta = {"chunk_cells": int(cells)}
             else:
                 what = ident.mismatch(found)
                 if what is not None:
