@@ -24,7 +24,7 @@ IDENT = ROOT / "configs" / "identify"
 DATA = ROOT / "datasets"
 MODEL = str(PAPER / "model.yaml")
 MBC = str(PAPER / "mbc.yaml")
-TRIALS = 2 * FACTOR
+TRIALS = 1 if FACTOR == 1 else 2 * FACTOR  # make test: one kill per writer (the ~60 s budget); make fuzz: more
 
 
 def _writers(d: Path) -> dict[str, tuple[list[str], float]]:
@@ -148,7 +148,7 @@ def _report() -> object:
     write_report()
 
 
-@pytest.mark.slow  # about 2 trials x 2-5 s per writer on 2 shared cores
+@pytest.mark.slow  # one trial of 2-5 s per writer under make test (about 25 s for the nine)
 @pytest.mark.parametrize("writer", list(_writers(Path())))
 def test_a_sigkill_at_a_random_moment_leaves_nothing_or_a_whole_artefact(writer: str, tmp_path: Path) -> None:
     args, wait = _writers(tmp_path)[writer]
