@@ -12,6 +12,9 @@ added terms are exact, so :math:`\sigma(\Phi_1) = \sigma(m_1x_1)` and so on.
 
 from __future__ import annotations
 
+import math
+
+from orthosis_cli.errors import ModelError
 from orthosis_cli.identify.params import AnkleParams, AssembleConfig, ShankParams, ThighTorsoParams
 from orthosis_cli.model import Model
 from orthosis_cli.model.params import Friction, Inertial, ModelParams, StandardErrors
@@ -38,13 +41,22 @@ def assemble(shank: ShankParams, thigh_torso: ThighTorsoParams, ankle: AnklePara
     Raises
     ------
     ModelError
-        If the mass matrix at upright is not positive definite, or Eq. 8 has no stiff zero-moment angle.
+        If Eq. 11 overflows, the mass matrix at upright is not positive definite, or Eq. 8 has no stiff
+        zero-moment angle.
     """
     m23 = cfg.assumptions.thigh_torso_mass_kg
     L1 = cfg.links.shank_length_m
+    # float ** raises OverflowError where * gives inf; both mean lengths and masses beyond any body
+    phi1 = shank.mass_moment_kg_m + m23 * L1
+    phi2 = shank.inertia_kg_m2 + m23 * L1 * L1
+    if not (math.isfinite(phi1) and math.isfinite(phi2)):
+        raise ModelError(
+            f"Eq. 11 overflows: links.shank_length_m={L1:g} m with assumptions.thigh_torso_mass_kg={m23:g} kg "
+            "gives no finite Phi_1, Phi_2"
+        )
     inertial = Inertial(
-        phi1_kg_m=shank.mass_moment_kg_m + m23 * L1,
-        phi2_kg_m2=shank.inertia_kg_m2 + m23 * L1**2,
+        phi1_kg_m=phi1,
+        phi2_kg_m2=phi2,
         phi3_kg_m=thigh_torso.thigh_mass_moment_kg_m,
         phi4_kg_m2=thigh_torso.thigh_inertia_kg_m2,
         phi5_kg_m=thigh_torso.trunk_mass_moment_kg_m,
