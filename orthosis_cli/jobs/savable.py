@@ -10,22 +10,12 @@ from typing import Any
 from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.jobs.viability import fraction_lines
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
 from orthosis_cli.savable import store
 from orthosis_cli.savable.config import SavableConfig
 from orthosis_cli.sim.viability_store import parse_shard
-
-
-def fraction_lines(fractions: dict[str, float]) -> list[str]:
-    """``   savable   27.0 %`` for each outcome.
-
-    Parameters
-    ----------
-    fractions : dict
-        Share of the cells by outcome name.
-    """
-    return [f"{k:>20} {100 * v:6.1f} %" for k, v in fractions.items()]
 
 
 def run(
