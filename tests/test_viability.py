@@ -60,12 +60,24 @@ def _assert_bitwise_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) ->
         assert a[k].tobytes() == b[k].tobytes(), k
 
 
+def _reference_in_halves(model: Model, ctl: object, cfg: vb.ViabilityConfig, K: np.ndarray, H: np.ndarray) -> dict:
+    """``reference_cells`` at DOP853 1e-9, its cells split over two processes (the reference is per cell)."""
+    from concurrent.futures import ProcessPoolExecutor
+    from functools import partial
+
+    ref = partial(vb.reference_cells, model, ctl, cfg, method="DOP853", rtol=1e-9, atol=1e-9)
+    half = K.size // 2
+    with ProcessPoolExecutor(2) as ex:
+        parts = list(ex.map(ref, (K[:half], K[half:]), (H[:half], H[half:])))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
 def _identity(model: Model, paper_dir: Path, name: str, n: int) -> None:
     cfg = replace(vb.ViabilityConfig(), grid=replace(vb.GridConfig(), knee_points=n, hip_points=n))
     ctl, _ = _ctl(model, paper_dir, name)
     K, H = _grid(cfg)
     fast = vb.compute_cells(model, ctl, cfg, K, H)
-    ref = vb.reference_cells(model, ctl, cfg, K, H, method="DOP853", rtol=1e-9, atol=1e-9)
+    ref = _reference_in_halves(model, ctl, cfg, K, H)
     np.testing.assert_array_equal(fast["outcome"], ref["outcome"])
     assert len(set(fast["outcome"].tolist())) >= 2  # the grid exercises more than one outcome
     # states agree to ~1e-5 deg; torques at the fast initial transient to ~1e-4 relative
