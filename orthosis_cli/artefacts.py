@@ -351,10 +351,19 @@ def write_h5(path: str | Path, prov: Provenance, overwrite: bool = False) -> Ite
     """
     import h5py
 
-    with atomic_path(path, overwrite) as tmp, h5py.File(tmp, "w") as fh:
-        for k, v in prov.as_attrs().items():
-            fh.attrs[k] = v
-        yield fh
+    with atomic_path(path, overwrite) as tmp:
+        try:
+            with h5py.File(tmp, "w") as fh:
+                for k, v in prov.as_attrs().items():
+                    fh.attrs[k] = v
+                yield fh
+        except OSError as exc:
+            # a write that fails half-way (a full disk, a file-size limit, an I/O error) is the output's
+            # problem: say so, name the output, and leave nothing behind (atomic_path removes the file)
+            if isinstance(exc, OrthosisError) or not _raised_in_h5py(exc):
+                raise
+            reason = os.strerror(exc.errno) if exc.errno else str(exc).strip("\"'").splitlines()[0][:120]
+            raise OutputNotWritableError(f"{path}: writing failed ({reason}); nothing was written") from None
 
 
 def write_text(path: str | Path, text: str, overwrite: bool = False) -> Path:

@@ -127,3 +127,37 @@ def test_a_permission_error_during_the_work_is_one_line_and_not_an_internal_erro
     res = runner.invoke(app, ["simulate", "--model", MODEL, "--controller", MBC, "--out", str(tmp_path / "late.h5")])
     assert res.exit_code == 2
     assert res.stderr.strip() == f"error: {tmp_path / 'late.h5'}: permission denied (Permission denied)"
+
+
+def _fsize_limited(limit_bytes: int) -> None:
+    import resource
+    import signal
+
+    # a write past RLIMIT_FSIZE fails with EFBIG (as a full disk fails with ENOSPC) instead of killing the process
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+
+def test_a_merge_whose_output_write_fails_blames_the_output_not_the_shards(tmp_path: Path) -> None:
+    import sys
+
+    small = ["--set", "duration_s=0.05", "--set", "grid.knee_points=3", "--set", "grid.hip_points=4"]
+    args = ["viability", "--model", MODEL, "--controller", MBC, *small, "--set", "chunk_cells=2", "--workers", "1"]
+    shards = [tmp_path / f"v_{k}.h5" for k in (1, 2)]
+    for k, sp in enumerate(shards, start=1):
+        ok = runner.invoke(app, [*args, "--shard", f"{k}/2", "--out", str(sp)])
+        assert ok.exit_code == 0, ok.output
+    out = tmp_path / "merged.h5"
+    limit = min(sp.stat().st_size for sp in shards) // 2  # the shards read whole; the merged file cannot be written
+    res = subprocess.run(
+        [sys.executable, "-m", "orthosis_cli", "merge", *map(str, shards), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        preexec_fn=lambda: _fsize_limited(limit),
+        timeout=120,
+    )
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2, res.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"error: {out}: writing failed"), res.stderr
+    assert "damaged" not in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v_1.h5", "v_2.h5"]  # no output, no temporary file

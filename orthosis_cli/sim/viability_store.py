@@ -495,39 +495,60 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
         raise ConfigError(f"merge: shards missing: {', '.join(f'{k}/{n_shards}' for k in miss_shards)}")
     prov.config_yaml = config_text
     outp = Path(out)
+    C = meta["chunk_cells"]
     with artefacts.write_h5(outp, prov, overwrite) as dst:
         for key, val in ident.attrs().items():
             dst.attrs[key] = val
-        dst.attrs["chunk_cells"] = meta["chunk_cells"]
+        dst.attrs["chunk_cells"] = C
         dst.attrs["shard"] = "1/1"
-        first = True
-        for sp in paths:
+        for i, sp in enumerate(paths):
+            # each shard is read whole before anything is written, so that a failing write (a full disk) is
+            # reported against the output and never as damage to the shard open at the time
             with artefacts.open_h5(sp, VIABILITY_KIND) as src:
-                if first:
-                    for name in ("knee_deg", "hip_deg"):
-                        dst[name] = src[name][()]
-                    for name in ("outcome", *CELL_DATASETS):
-                        s = src[name]
-                        d = dst.create_dataset(
-                            name, shape=s.shape, dtype=s.dtype, fillvalue=s.fillvalue, chunks=s.chunks
-                        )
-                        for ak, av in s.attrs.items():
-                            d.attrs[ak] = av
-                    dst.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
-                    first = False
-                nk = src["knee_deg"].shape[0]
-                n_cells = nk * src["hip_deg"].shape[0]
-                C = meta["chunk_cells"]
-                flat = {name: src[name] for name in ("outcome", *CELL_DATASETS)}
-                for c in np.nonzero(src["chunk_done"][()])[0]:
-                    start, stop = int(c) * C, min((int(c) + 1) * C, n_cells)
-                    for name, ds in flat.items():
-                        vals = _read_flat(ds, start, stop, nk)
-                        _write_flat(dst[name], start, vals, nk)
-                    dst["chunk_done"][int(c)] = True
+                part = _read_shard_cells(src, C, layout=i == 0)
+            if i == 0:
+                for name, axis in part.axes.items():
+                    dst[name] = axis
+                for name, (shape, dtype, fill, chunks, attrs) in part.layout.items():
+                    d = dst.create_dataset(name, shape=shape, dtype=dtype, fillvalue=fill, chunks=chunks)
+                    for ak, av in attrs.items():
+                        d.attrs[ak] = av
+                dst.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
+            for c, (start, values) in part.chunks.items():
+                for name, vals in values.items():
+                    _write_flat(dst[name], start, vals, part.nk)
+                dst["chunk_done"][c] = True
         fr = _write_fractions(dst)
         dst.attrs["complete"] = True
     return ViabilityRun(out=outp, fractions=fr, chunks_run=0, chunks_total=ident.n_chunks, shard=(1, 1))
+
+
+@dataclass
+class _ShardCells:
+    """One shard's finished chunks in memory: (first cell, values per dataset) per chunk, and the layout."""
+
+    nk: int
+    chunks: dict[int, tuple[int, dict[str, Array]]]
+    axes: dict[str, Array]
+    layout: dict[str, tuple[tuple[int, ...], Any, Any, Any, dict[str, Any]]]
+
+
+def _read_shard_cells(src: Any, chunk_cells: int, layout: bool) -> _ShardCells:
+    nk = src["knee_deg"].shape[0]
+    n_cells = nk * src["hip_deg"].shape[0]
+    names = ("outcome", *CELL_DATASETS)
+    chunks: dict[int, tuple[int, dict[str, Array]]] = {}
+    for c in np.nonzero(src["chunk_done"][()])[0]:
+        start, stop = int(c) * chunk_cells, min((int(c) + 1) * chunk_cells, n_cells)
+        chunks[int(c)] = (start, {name: _read_flat(src[name], start, stop, nk) for name in names})
+    axes: dict[str, Array] = {}
+    specs: dict[str, tuple[tuple[int, ...], Any, Any, Any, dict[str, Any]]] = {}
+    if layout:
+        axes = {name: src[name][()] for name in ("knee_deg", "hip_deg")}
+        for name in names:
+            s = src[name]
+            specs[name] = (s.shape, s.dtype, s.fillvalue, s.chunks, dict(s.attrs.items()))
+    return _ShardCells(nk, chunks, axes, specs)
 
 
 def _check_shard_layout(fh: Any, path: Path, ident: RunIdentity) -> None:
