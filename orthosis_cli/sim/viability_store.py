@@ -514,10 +514,10 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                     for ak, av in attrs.items():
                         d.attrs[ak] = av
                 dst.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
-            for c, (start, values) in part.chunks.items():
+            for chunk, (start, values) in part.chunks.items():
                 for name, vals in values.items():
                     _write_flat(dst[name], start, vals, part.nk)
-                dst["chunk_done"][c] = True
+                dst["chunk_done"][chunk] = True
         fr = _write_fractions(dst)
         dst.attrs["complete"] = True
     return ViabilityRun(out=outp, fractions=fr, chunks_run=0, chunks_total=ident.n_chunks, shard=(1, 1))
