@@ -27,8 +27,15 @@ MBC = str(PAPER / "mbc.yaml")
 TRIALS = 1 if FACTOR == 1 else 2 * FACTOR  # make test: one kill per writer (the ~60 s budget); make fuzz: more
 
 
+#: the shards merge combines: a 41 x 41 map in chunks of 2 cells (about 4 s to merge, most of it writing)
+SHARD_GRID = ["--set", "duration_s=0.05", "--set", "grid.knee_points=41", "--set", "grid.hip_points=41"]
+
+
 def _writers(d: Path) -> dict[str, tuple[list[str], float]]:
-    """Each writer's arguments (without --out) and how long to wait at most before the kill, s."""
+    """Each writer's arguments (without --out) and how long to wait at most before the kill, s.
+
+    ``d`` holds merge's two shards (:func:`shards`).
+    """
     v = ["--set", "grid.knee_points=5", "--set", "grid.hip_points=9", "--set", "chunk_cells=3", "--workers", "1"]
     return {
         "simulate": (["simulate", "--model", MODEL, "--controller", MBC, "--config", str(PAPER / "simulate.yaml")], 4),
@@ -110,6 +117,7 @@ def _writers(d: Path) -> dict[str, tuple[list[str], float]]:
             ],
             4,
         ),
+        "merge": (["merge", str(d / "v_1.h5"), str(d / "v_2.h5")], 4.5),
         "assemble": (
             [
                 "assemble",
@@ -148,10 +156,24 @@ def _report() -> object:
     write_report()
 
 
-@pytest.mark.slow  # one trial of 2-5 s per writer under make test (about 25 s for the nine)
+@pytest.fixture(scope="module")
+def shards(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder with the two shards of one viability map, for merge."""
+    d = tmp_path_factory.mktemp("shards")
+    args = ["viability", "--model", MODEL, "--controller", MBC, *SHARD_GRID, "--set", "chunk_cells=2"]
+    for k in (1, 2):
+        cmd = [sys.executable, "-m", "orthosis_cli", *args, "--workers", "1", "--shard", f"{k}/2"]
+        subprocess.run([*cmd, "--out", str(d / f"v_{k}.h5")], check=True, capture_output=True, timeout=300)
+    return d
+
+
+@pytest.mark.slow  # one trial of 2-5 s per writer under make test (about 35 s for the ten, with merge's shards)
 @pytest.mark.parametrize("writer", list(_writers(Path())))
-def test_a_sigkill_at_a_random_moment_leaves_nothing_or_a_whole_artefact(writer: str, tmp_path: Path) -> None:
-    args, wait = _writers(tmp_path)[writer]
+def test_a_sigkill_at_a_random_moment_leaves_nothing_or_a_whole_artefact(
+    writer: str, tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
+    inputs = request.getfixturevalue("shards") if writer == "merge" else tmp_path
+    args, wait = _writers(inputs)[writer]
     rng = random.Random(f"{writer}-{os.environ.get('ORTHOSIS_FUZZ', '1')}-{time.time_ns() if FACTOR > 1 else 0}")
     for trial in range(TRIALS):
         out = tmp_path / f"{writer}_{trial}.h5"
