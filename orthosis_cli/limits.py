@@ -13,9 +13,11 @@ name          default       what is counted
 steps         1e8           integration steps of one trajectory or one cell
 samples       1e7           stored samples of one trajectory or one rig run
 cells         1e6           cells of one grid (knee points x hip points)
-work          5e10          integration steps of a whole job (cells x draws x steps)
+work          5e10          integration steps of a whole job (cells x draws x steps; a design's
+                            evaluation budgets x one candidate's steps)
 starts        1e5           synthesis starts
-candidates    1e8           candidate points the start sampler may draw (``sampling_budget``)
+candidates    1e8           candidate points the start sampler may draw (``sampling_budget``), or a
+                            design's largest CMA-ES population
 memory_mb     4096          memory of the arrays a job allocates up front, MiB
 ============  ============  ================================================================
 """

@@ -162,3 +162,32 @@ def test_the_whole_job_is_bounded_as_well_as_each_trajectory() -> None:
     # each sample is 1e7 steps (allowed), the trajectory 5e10
     with pytest.raises(FieldError, match="ORTHOSIS_LIMIT_STEPS"):
         SimulateConfig(integrator=IntegratorSettings(dt_s=1e-10))
+
+
+@pytest.mark.parametrize(
+    ("sets", "env", "key"),
+    [
+        (["cma.popsize=1000000000"], "ORTHOSIS_LIMIT_CANDIDATES", "cma.popsize"),
+        (["cma.restarts=5000"], "ORTHOSIS_LIMIT_CANDIDATES", "cma.popsize"),
+        (["cma.max_generations=1000000000000", "cma.max_evaluations=1000000000000"], "ORTHOSIS_LIMIT_WORK", "cma"),
+    ],
+)
+def test_a_design_search_too_big_to_run_is_refused_naming_the_cma_key(
+    paper_dir: Path, tmp_path: Path, sets: list[str], env: str, key: str
+) -> None:
+    out = tmp_path / "d.h5"
+    args = ["synthesize", "--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--objective", "viability"]
+    args += ["--config", str(paper_dir / "design_mbc.yaml"), *(a for kv in sets for a in ("--set", kv))]
+    line = _refusal(_run(*args, "--out", str(out)), env)
+    assert f"design_mbc.yaml: {key}:" in line
+    assert not out.exists()
+
+
+def test_the_shipped_and_fine_designs_pass_the_search_guards() -> None:
+    from orthosis_cli.design.viability import DesignConfig
+
+    # the shipped budgets (DESIGN=fine: 13 x 33 grid, 5 s, 1 IPOP restart, Pareto at three limits)
+    cfg = from_mapping(DesignConfig, {})
+    assert cfg.cma.evaluations_bound() == 16 * 40 + 32 * 40
+    # and a search four times as long on the same grid runs without a flag
+    from_mapping(DesignConfig, {"cma": {"max_generations": 160, "max_evaluations": 16000}})

@@ -47,6 +47,24 @@ class CMAConfig:
         require(self.restarts >= 0, "restarts", f"must be >= 0, got {self.restarts}")
         positive(self.tolfun, "tolfun")
 
+    def largest_population(self) -> float:
+        """The population of the last IPOP restart (``popsize`` doubled ``restarts`` times), as a float."""
+        return float(self.popsize) * 2.0 ** min(self.restarts, 1000)
+
+    def evaluations_bound(self) -> float:
+        """At most how many candidates the search evaluates (for the resource guard), as a float.
+
+        pycma checks ``maxfevals`` per run and after a whole generation, and stops restarting once a run
+        reaches it; BIPOP's runs of small populations at most double the count.
+        """
+        total = 0.0
+        for r in range(min(self.restarts, 1000) + 1):
+            pop = float(self.popsize) * 2.0**r
+            total += min(self.max_evaluations + pop, pop * self.max_generations)
+            if total == math.inf:
+                break
+        return 2.0 * total if self.bipop else total
+
 
 @dataclass
 class Generation:

@@ -175,6 +175,24 @@ class DesignConfig:
         require(
             abs(n - round(n)) < 1e-6, "duration_s", f"must be a whole number of steps engine.dt_s={self.engine.dt_s:g}"
         )
+        pop = self.cma.largest_population()
+        limits.guard(
+            "candidates",
+            pop,
+            "cma.popsize",
+            f"the last restart's population (popsize {self.cma.popsize} doubled {self.cma.restarts} times)",
+        )
+        evals = self.cma.evaluations_bound()
+        if self.pareto.enabled:
+            small = float(self.cma.popsize)
+            per_limit = min(self.cma.max_evaluations + small, small * self.pareto.max_generations)
+            evals += len(self.pareto.torque_limits_nm) * per_limit
+        limits.guard(
+            "work",
+            evals * per_candidate,
+            "cma",
+            f"up to {evals:.3g} candidates (cma and pareto budgets) x {per_candidate:.3g} steps each",
+        )
         lo, hi = self.mbc_bounds
         require(lo < hi, "mbc_bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
         positive(self.linear_p_limit_nm_per_rad, "linear_p_limit_nm_per_rad")
