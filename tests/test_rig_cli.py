@@ -105,7 +105,12 @@ def test_a_fault_latched_before_the_run_and_reset_at_bring_up_is_not_the_runs_fa
     latched = [state("safe-off", "host_lost"), state("ready", t=0.01), state("enabled", t=0.2)]
     assert faults_seen(latched) == []
     later = [*latched, state("fault", "joint_limit", 1.0), state("safe-off", "joint_limit", 1.002)]
-    assert faults_seen(later) == [{"t_s": 1.0, "tick": 500, "state": "fault", "faults": ["joint_limit"]}]
+    assert faults_seen(later) == [
+        {"t_s": 1.0, "tick": 500, "state": "fault", "faults": ["joint_limit"], "recovered": False}
+    ]
+    # enabled again afterwards (faults.recover_after_s): the same fault, recovered
+    again = [*later, state("ready", t=1.5), state("enabled", t=1.502)]
+    assert [f["recovered"] for f in faults_seen(again)] == [True]
     # a fault in the very period that processes ENABLE: the host never sees `enabled`
     enable = {"kind": "command", "name": "enable", "detail": "", "t_s": 0.21, "tick": 105}
     at_once = [*latched[:2], enable, state("fault", "torque", 0.212), state("safe-off", "torque", 0.214)]

@@ -21,6 +21,9 @@ boot_periods: 5
 e2e_max_consecutive_errors: 5
 # Largest accepted counter jump (AUTOSAR MaxDeltaCounter); beyond it the frame is rejected.
 e2e_max_delta_counter: 3
+# Sensor plausibility: a knee/hip angle reading identical for this many periods in a row
+# while the joint's Hall velocity reads motion -> SENSOR fault (a frozen angle sensor).
+sensor_stuck_periods: 25
 
 safety:                       # the device's guard (rig/safety.py)
   torque_limit_nm: 17.2       # short-duration (peak) rating, Sect. 2
@@ -48,11 +51,18 @@ host:
   guard_duration_s: 0.05
   response_timeout_s: 2.0
 
-faults:                       # injected by the host, for tests and demonstrations
+faults:                       # injected by the host, for tests, demonstrations and the soak
   drop_command_fraction: 0.0
   corrupt_crc_fraction: 0.0
+  # a share of the torque frames held back and sent delay_periods periods late (a busy
+  # bus queue); the device's E2E counter check accepts a frame 1 period late, rejects later
+  delay_command_fraction: 0.0
+  delay_periods: 2
   stop_commands_after_s: null
-  estop_at_s: null
+  estop_at_s: null            # s from the first command
+  # after a fault (or e-stop) took the device out of enabled: wait this long, RESET, ENABLE,
+  # and run on to duration_s (null: the run ends a few periods after the fault)
+  recover_after_s: null
   torque_offset_nm: 0.0
 
 experiments:

@@ -29,6 +29,10 @@ sensors:
   # IMU distance from the ankle along the shank. 0: it sees gravity only; larger
   # values add the shank's linear acceleration to the tilt (a real error source).
   imu_offset_m: 0.0
+  # A fault, not a non-ideality (ideal: true leaves it on): one angle sensor reports its last
+  # value over [from_s, to_s), s from the first ENABLE; the joint's Hall velocity keeps reading.
+  # e.g. {joint: knee, leg: left, from_s: 10.0, to_s: 10.5}; null: none.
+  stuck: null
 
 # Lab instruments of the identification fixtures: recorded with the datasets, never
 # on the bus; their noise gives fit residuals of the order of the paper's (RMS 0.13 Nm

@@ -67,7 +67,9 @@ def run(
 ) -> JobResult:
     """Run an experiment on the rig; write the run (or dataset) HDF5 and a CAN trace with the same stem.
 
-    A run in which the device faulted is complete and written, and exits 8.
+    A run in which the device faulted is complete and written, and exits 8, unless the host
+    recovered from every fault (``faults.recover_after_s``: the device was ``enabled`` again
+    after each); the faults are then in the summary and the run exits 0.
 
     Parameters
     ----------
@@ -122,10 +124,17 @@ def run(
         drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
         summary["plot"] = str(drawn)
     result = JobResult(summary=summary, lines=summary_lines(out, summary))
-    faulted = summary.get("faults") or []
+    faults = summary.get("faults") or []
+    faulted = [f for f in faults if not f.get("recovered")]
+    recovered = [f for f in faults if f.get("recovered")]
+    if recovered:
+        result.lines.append(f"recovered from {len(recovered)} fault(s): {_what(recovered)}")
     if faulted:
         # the run and its data are complete, but a script must be able to tell that the device faulted
-        what = "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faulted)
         result.exit_code = RigError.exit_code
-        result.error = f"run-rig: the device faulted ({what}); {out} holds the run"
+        result.error = f"run-rig: the device faulted ({_what(faulted)}); {out} holds the run"
     return result
+
+
+def _what(faults: list[dict[str, Any]]) -> str:
+    return "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faults)

@@ -35,8 +35,31 @@ def _fraction(value: float, key: str) -> None:
 
 # --------------------------------------------------------------------------- truth
 @dataclass(frozen=True)
+class StuckSensor:
+    """One joint's angle sensor freezes (``sensors.stuck``): it reports its last value over ``[from_s, to_s)``.
+
+    The times count on the device's clock from the first ENABLE (the clock of the host's
+    ``faults.estop_at_s``).  Only the magnetic angle sensor on the joint freezes; the Hall
+    velocity comes from the motor's own sensors and keeps reading, which is what lets the
+    device's plausibility check (``sensor_stuck_periods`` of rig.yaml) see the fault.  A
+    fault, not a non-ideality: ``ideal: true`` and ``enabled: false`` leave it on.
+    """
+
+    joint: Literal["knee", "hip"] = "knee"
+    leg: Literal["left", "right"] = "left"
+    from_s: float = 0.0
+    to_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(self.joint in ("knee", "hip"), "joint", f"expected knee or hip, got {self.joint!r}")
+        require(self.leg in ("left", "right"), "leg", f"expected left or right, got {self.leg!r}")
+        non_negative(self.from_s, "from_s")
+        require(self.to_s > self.from_s, "to_s", f"must be > from_s ({self.from_s:g}), got {self.to_s!r}")
+
+
+@dataclass(frozen=True)
 class SensorTruth:
-    """Sensor characteristics (Sect. 2): magnetic angle sensors, Hall velocity, one shank IMU."""
+    """Sensor characteristics (Sect. 2): magnetic angle sensors, Hall velocity, one shank IMU; a stuck angle sensor."""
 
     enabled: bool = True
     angle_bits: int = 14
@@ -50,6 +73,7 @@ class SensorTruth:
     accel_noise_m_per_s2: float = 0.02
     accel_bias_m_per_s2: tuple[float, float] = (0.05, -0.03)
     imu_offset_m: float = 0.0
+    stuck: Optional[StuckSensor] = None
 
     def __post_init__(self) -> None:
         require(4 <= self.angle_bits <= 24, "angle_bits", f"must be in [4, 24], got {self.angle_bits}")
@@ -253,17 +277,32 @@ class HostConfig:
 
 @dataclass(frozen=True)
 class FaultInjection:
-    """Faults the host injects on purpose (tests, demonstrations)."""
+    """Faults the host injects on purpose (tests, demonstrations, the soak), and its recovery from them.
+
+    ``delay_command_fraction`` of the torque frames are held back and sent ``delay_periods``
+    periods late (a busy bus queue); the device's E2E counter check decides whether a late
+    frame is still accepted.  ``recover_after_s``: after the device left ``enabled`` for
+    ``fault`` or ``safe-off``, the host waits this long, sends RESET and, once ``ready``,
+    ENABLE with its next command, and the run goes on to ``duration_s``; None ends the run
+    a few periods after the fault.
+    """
 
     drop_command_fraction: float = 0.0
     corrupt_crc_fraction: float = 0.0
+    delay_command_fraction: float = 0.0
+    delay_periods: int = 2
     stop_commands_after_s: Optional[float] = None
     estop_at_s: Optional[float] = None
+    recover_after_s: Optional[float] = None
     torque_offset_nm: float = 0.0
 
     def __post_init__(self) -> None:
         _fraction(self.drop_command_fraction, "drop_command_fraction")
         _fraction(self.corrupt_crc_fraction, "corrupt_crc_fraction")
+        _fraction(self.delay_command_fraction, "delay_command_fraction")
+        require(self.delay_periods >= 1, "delay_periods", f"must be >= 1, got {self.delay_periods!r}")
+        if self.recover_after_s is not None:
+            non_negative(self.recover_after_s, "recover_after_s")
         if self.stop_commands_after_s is not None:
             non_negative(self.stop_commands_after_s, "stop_commands_after_s")
         if self.estop_at_s is not None:
@@ -373,6 +412,7 @@ class RigConfig:
     boot_periods: int = 5
     e2e_max_consecutive_errors: int = 5
     e2e_max_delta_counter: int = 3
+    sensor_stuck_periods: int = 25
     safety: SafetyLimits = field(default_factory=SafetyLimits)
     host: HostConfig = field(default_factory=HostConfig)
     faults: FaultInjection = field(default_factory=FaultInjection)
@@ -391,6 +431,7 @@ class RigConfig:
         require(self.e2e_max_consecutive_errors >= 1, "e2e_max_consecutive_errors", "must be >= 1")
         if not 1 <= self.e2e_max_delta_counter <= 14:
             raise FieldError("e2e_max_delta_counter", "must be in [1, 14] (4-bit counter)")
+        require(self.sensor_stuck_periods >= 1, "sensor_stuck_periods", "must be >= 1")
         require(self.chunk_periods >= 1, "chunk_periods", "must be >= 1")
         crouch = self.experiments.crouch_to_stand.duration_s
         periods = crouch * self.control_rate_hz

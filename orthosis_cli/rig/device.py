@@ -19,6 +19,14 @@ States (``DeviceStatus.State``)::
 * Host lost: no valid host frame for ``host_timeout_s`` of wall time; the E2E
   receiver then forgets its counters, so that a new host is accepted from its
   first frame.
+* Sensor plausibility: in ``enabled``, a knee or hip angle reading that stays
+  bit-for-bit the same for ``sensor_stuck_periods`` periods in a row while the
+  joint's Hall velocity reads motion in every one of them raises SENSOR.  At
+  the Hall sensors' slowest non-zero reading (one edge per ``hall_timeout_s``,
+  about 3.7 deg/s) a working 14-bit sensor changes at least every third
+  period, so a healthy sensor cannot trip it; a frozen one on a joint at rest
+  is not seen (its reading is then right).  ``truth.sensors.stuck`` freezes one
+  angle sensor over an interval.
 
 Timing: in ``lockstep`` every ``HostHeartbeat`` advances the device by one
 control period (deterministic, as fast as the host goes); in ``realtime`` the
@@ -144,6 +152,11 @@ class Device:
         self._on_tick = on_tick
         self._on_event = on_event
         self._chatter_phase = self.rng.uniform(0, 2 * math.pi, size=(2, 2))
+        self._t_enable: float | None = None  # device time of the first ENABLE: the stuck sensor's clock
+        self._stuck_value: float | None = None
+        self._last_angles = np.full((2, 2), np.nan)
+        self._same_run = np.zeros((2, 2), dtype=int)
+        self._prev_check_angles = np.full((2, 2), np.nan)
 
     # -- events and faults ------------------------------------------------------
     def _event(self, kind: str, name: str, detail: str = "") -> None:
@@ -227,6 +240,10 @@ class Device:
                 self._missed_run = 0
                 self._fresh = [False, False]
                 self.cmd[:] = 0.0
+                self._same_run[:] = 0
+                self._prev_check_angles[:] = np.nan
+                if self._t_enable is None:
+                    self._t_enable = self.t
                 self._set_state(State.ENABLED, "enable command")
             else:
                 self._event("info", "enable-refused", f"state {self.state.name.lower()}, faults {self.faults:#x}")
@@ -246,7 +263,36 @@ class Device:
         qdm = self.qd.copy()
         qm[:, 1:] = self.sensors.angles(self.q[:, 1:])
         qdm[:, 1:] = self.sensors.velocities(self.qd[:, 1:])
+        st = self.truth.sensors.stuck
+        if st is not None:
+            leg, joint = (0 if st.leg == "left" else 1), (1 if st.joint == "knee" else 2)
+            since = None if self._t_enable is None else self.t - self._t_enable
+            if since is not None and st.from_s - 1e-9 <= since < st.to_s - 1e-9:
+                if self._stuck_value is None:
+                    # frozen at the last value it reported before the interval
+                    last = self._last_angles[leg, joint - 1]
+                    self._stuck_value = float(last if np.isfinite(last) else qm[leg, joint])
+                    self._event("info", "sensor-stuck", f"{st.leg} {st.joint} angle frozen")
+                qm[leg, joint] = self._stuck_value
+            elif self._stuck_value is not None:
+                self._stuck_value = None
+                self._event("info", "sensor-unstuck", f"{st.leg} {st.joint} angle reading again")
         return qm, qdm
+
+    def _check_sensors(self, qm: Array, qdm: Array) -> None:
+        """SENSOR when an angle reading stays identical while its Hall velocity reads motion (see the module)."""
+        # against the previous period's own check: both read the state before that period's step
+        angles = qm[:, 1:]
+        same = (angles == self._prev_check_angles) & (qdm[:, 1:] != 0.0)
+        self._prev_check_angles = angles.copy()
+        self._same_run = np.where(same, self._same_run + 1, 0)
+        if np.any(self._same_run >= self.cfg.sensor_stuck_periods):
+            leg, j = np.argwhere(self._same_run >= self.cfg.sensor_stuck_periods)[0]
+            self.raise_fault(
+                Fault.SENSOR,
+                f"{LEGS[leg].lower()} {('knee', 'hip')[j]} angle unchanged for {self._same_run[leg, j]} periods "
+                "while its Hall velocity reads motion",
+            )
 
     def _motor(self, u: Array, qd: Array, t: float, limit: Array) -> Array:
         tr = self.truth
@@ -290,6 +336,7 @@ class Device:
             f = self.guard.check_state(qm, qdm, joint_limits=self.fixture == "standing")
             if f is not None:
                 self.raise_fault(f, f"measured q={np.degrees(qm).round(1).tolist()} deg")
+            self._check_sensors(qm, qdm)
         if self.state == State.ENABLED:
             u, f = self.guard.torque(self.cmd)
             if f is not None:
@@ -368,6 +415,7 @@ class Device:
 
     def _publish(self) -> None:
         qm, qdm = self._measure()
+        self._last_angles = qm[:, 1:].copy()
         send = self.bus.send
         for leg, side in enumerate(LEGS):
             send(

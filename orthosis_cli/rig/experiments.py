@@ -54,6 +54,8 @@ FIXTURE_OF: dict[str, FixtureName] = {
 TAIL_PERIODS = 10
 #: how long the host waits for the device to report ``enabled`` after ENABLE
 ENABLE_TIMEOUT_S = 0.5
+#: periods between two RESETs (or re-ENABLEs) of a recovery while the device's state does not change
+RETRY_PERIODS = 20
 
 
 @dataclass
@@ -93,9 +95,15 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
     """Enable, run the controller on the host's estimates, disable.
 
     The rig config's fault injection (torque offset, commands that stop, an e-stop)
-    acts here.  The run ends after ``duration_s`` or :data:`TAIL_PERIODS` periods
-    after the device left ``enabled``; a device that does not report ``enabled``
-    within :data:`ENABLE_TIMEOUT_S` raises :class:`~orthosis_cli.errors.RigError`.
+    acts here.  Without ``faults.recover_after_s`` the run ends after ``duration_s`` or
+    :data:`TAIL_PERIODS` periods after the device left ``enabled``.  With it, a device in
+    ``fault`` or ``safe-off`` is sent RESET ``recover_after_s`` after it left ``enabled``
+    (again every :data:`RETRY_PERIODS` while nothing changes) and, once ``ready``, ENABLE
+    with the controller's next command; the run goes on to ``duration_s`` and records
+    every period on the way (zero command while the device is not enabled).  The host's
+    complementary filter runs through it all, so the IMU is not calibrated again (the
+    dummy is not at rest then).  A device that does not report ``enabled`` within
+    :data:`ENABLE_TIMEOUT_S` of the first ENABLE raises :class:`~orthosis_cli.errors.RigError`.
 
     Parameters
     ----------
@@ -121,6 +129,9 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
     law = SampledLaw(controller, (2,))
     prev: tuple[Array, Array, Array] | None = None
     t_prev = 0.0
+    t_down: float | None = None  # when the device left enabled (recovery)
+    last_reset = last_enable = -RETRY_PERIODS  # periods of the last RESET and re-ENABLE
+    period = 0
     while True:
         t = host.t - t0
         est = host.estimate(obs, est)
@@ -131,6 +142,21 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
         enabled = first or obs.state == State.ENABLED or (obs.state == State.READY and not seen_enabled)
         if not first and not seen_enabled and t > ENABLE_TIMEOUT_S:
             raise RigError(f"device did not enable within {ENABLE_TIMEOUT_S:g} s (state {obs.state.name.lower()})")
+        reenable = False
+        if not enabled and fi.recover_after_s is not None:
+            if t_down is None:
+                t_down = t
+            if obs.state in (State.FAULT, State.SAFE_OFF):
+                if t - t_down >= fi.recover_after_s - 1e-9 and period - last_reset >= RETRY_PERIODS:
+                    host.send_control(Command.RESET)
+                    last_reset, last_enable = period, -RETRY_PERIODS
+            elif obs.state == State.READY and period - last_enable >= RETRY_PERIODS:
+                # RESET done: enable again with this period's command; the law starts afresh, as at the start
+                reenable = enabled = True
+                last_enable = period
+                law, prev = SampledLaw(controller, (2,)), None
+        if obs.state == State.ENABLED:
+            t_down = None
         if enabled:
             # forward Euler at the host's rate from the last period's estimate and command, over the time
             # actually elapsed (a real-time host may skip periods)
@@ -148,7 +174,7 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
                     stopped = True
             else:
                 u = u + fi.torque_offset_nm
-                if first:
+                if first or reenable:
                     host.send_control(Command.ENABLE)
                 host.send_torques(u)
         first = False
@@ -156,13 +182,14 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
         log.rows.append(row)
         if sink is not None:
             sink(row)
-        if not enabled:
+        if not enabled and fi.recover_after_s is None:
             tail += 1
             if tail > TAIL_PERIODS:
                 break
         if t >= duration_s - 1e-9:
             break
         obs = host.wait()
+        period += 1
     if host.state == State.ENABLED:
         host.send_control(Command.DISABLE)
         host.wait()

@@ -14,8 +14,8 @@ estimates the state, and sends the torque commands and its heartbeat:
 
 The host drives the device's state machine like real hardware: RESET a latched
 fault, wait for ``ready``, calibrate, ENABLE, run, DISABLE.  Fault injection
-(dropped or corrupted command frames, commands that stop, an e-stop) happens
-here, on the way to the bus.
+(dropped, corrupted or delayed command frames, commands that stop, an e-stop)
+happens here, on the way to the bus.
 """
 
 from __future__ import annotations
@@ -66,16 +66,20 @@ class Estimate:
 class HostStats:
     """The host's counters over a run (``summary["host"]`` of ``run-rig``).
 
-    Periods observed; command frames sent, and dropped or corrupted by fault
-    injection; periods with a sensor frame missing; chatter-guard activations (per
-    joint); stale periods skipped in real time; and the round trip of every period
-    (heartbeat to status, s).
+    Periods observed; command frames put on the bus, and dropped, corrupted or
+    delayed by fault injection (a delayed frame counts as sent when it finally goes
+    out; ``commands_delayed_unsent`` were still held when the run ended); periods
+    with a sensor frame missing; chatter-guard activations (per joint); stale
+    periods skipped in real time; and the round trip of every period (heartbeat
+    to status, s).
     """
 
     periods: int = 0
     commands_sent: int = 0
     commands_dropped: int = 0
     commands_corrupted: int = 0
+    commands_delayed: int = 0
+    commands_delayed_unsent: int = 0
     incomplete_periods: int = 0
     guard_activations: int = 0
     stale_periods_skipped: int = 0
@@ -89,6 +93,8 @@ class HostStats:
             "commands_sent": self.commands_sent,
             "commands_dropped": self.commands_dropped,
             "commands_corrupted": self.commands_corrupted,
+            "commands_delayed": self.commands_delayed,
+            "commands_delayed_unsent": self.commands_delayed_unsent,
             "incomplete_periods": self.incomplete_periods,
             "guard_activations": self.guard_activations,
             "stale_periods_skipped": self.stale_periods_skipped,
@@ -133,6 +139,7 @@ class Host:
         self._guard_until = np.zeros((2, 2))
         self.t = 0.0  # host time of the last observation (device ticks x period)
         self._partial = self._new_partial()
+        self._held: list[tuple[int, can.Message]] = []  # delayed frames: (heartbeat count due, frame)
 
     # -- bus ----------------------------------------------------------------------
     def _send(self, msg: can.Message) -> None:
@@ -160,8 +167,12 @@ class Host:
     def send_torques(self, u: Array) -> None:
         """Torque commands for both legs, through the fault injection.
 
-        Each leg's frame may be dropped (``drop_command_fraction``) or sent with a
-        corrupted CRC (``corrupt_crc_fraction``); both are counted in ``stats``.
+        Each leg's frame may be dropped (``drop_command_fraction``), sent with a
+        corrupted CRC (``corrupt_crc_fraction``) or held back and sent ``delay_periods``
+        periods late (``delay_command_fraction``), ahead of that period's own frames;
+        each is counted in ``stats``.  Whether a late frame is accepted is the device's
+        E2E counter check: one period late it is still in order; later, the frames
+        sent meanwhile have moved the counter on and it is rejected.
 
         Parameters
         ----------
@@ -169,6 +180,7 @@ class Host:
             Each leg's [knee, hip] command, Nm.
         """
         fi = self.cfg.faults
+        self.release_delayed()
         for leg, name in enumerate(("TorqueCmdLeft", "TorqueCmdRight")):
             msg = self.proto.encode(name, {"KneeTorque": u[leg, 0], "HipTorque": u[leg, 1]})
             if fi.drop_command_fraction and self.rng.random() < fi.drop_command_fraction:
@@ -179,7 +191,23 @@ class Host:
                 data[0] ^= 0xA5
                 msg = can.Message(arbitration_id=msg.arbitration_id, data=bytes(data), is_extended_id=False)
                 self.stats.commands_corrupted += 1
+            if fi.delay_command_fraction and self.rng.random() < fi.delay_command_fraction:
+                self.stats.commands_delayed += 1
+                self.stats.commands_delayed_unsent += 1
+                self._held.append((self._hb_tick + fi.delay_periods, msg))
+                continue
             self.stats.commands_sent += 1
+            self._send(msg)
+
+    def release_delayed(self) -> None:
+        """Send the delayed torque frames that are due this period (oldest first); called before its own frames."""
+        if not self._held:
+            return
+        due = [m for when, m in self._held if when <= self._hb_tick]
+        self._held = [(when, m) for when, m in self._held if when > self._hb_tick]
+        for msg in due:
+            self.stats.commands_sent += 1
+            self.stats.commands_delayed_unsent -= 1
             self._send(msg)
 
     def send_control(self, cmd: Command) -> None:
@@ -204,7 +232,11 @@ class Host:
         self._send(self.proto.encode("BenchLoad", {"Moment": moment_nm}))
 
     def heartbeat(self) -> None:
-        """Send ``HostHeartbeat`` with the next value of the host's 16-bit count; a lock-step device runs one period."""
+        """Send ``HostHeartbeat`` with the next value of the host's 16-bit count; a lock-step device runs one period.
+
+        Delayed torque frames due this period go first, in a period that sent no torques too.
+        """
+        self.release_delayed()
         self._send(self.proto.encode("HostHeartbeat", {"Tick": self._hb_tick & 0xFFFF}))
         self._hb_tick += 1
 

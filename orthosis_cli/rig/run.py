@@ -299,7 +299,8 @@ def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
     Returns
     -------
     list of dict
-        ``t_s``, ``tick``, ``state`` (``fault`` or ``safe-off``) and ``faults`` (their names) of each.
+        ``t_s``, ``tick``, ``state`` (``fault`` or ``safe-off``), ``faults`` (their names) and
+        ``recovered`` (the host saw the device ``enabled`` again later: ``faults.recover_after_s``) of each.
     """
     out: list[dict[str, Any]] = []
     enabled = False
@@ -312,8 +313,19 @@ def faults_seen(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
             continue
         enabled = enabled or e["name"] == "enabled"
         detail = e["detail"] if e["name"] in ("fault", "safe-off") else ""
+        if e["name"] == "enabled":
+            for f in out:
+                f["recovered"] = True
         if enabled and detail and detail != last:
-            out.append({"t_s": e["t_s"], "tick": e["tick"], "state": e["name"], "faults": detail.split(",")})
+            out.append(
+                {
+                    "t_s": e["t_s"],
+                    "tick": e["tick"],
+                    "state": e["name"],
+                    "faults": detail.split(","),
+                    "recovered": False,
+                }
+            )
         last = detail
     return out
 

@@ -43,6 +43,7 @@ class Fault(enum.IntEnum):
     ESTOP = 6
     HOST_LOST = 7
     BALANCE_LOST = 8
+    SENSOR = 9
 
     @property
     def bit(self) -> int:
