@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 OUT    ?= results
 ORTHOSIS := $(BIN)/orthosis
 
-.PHONY: all test lint format reproduce bench datasets clean venv fuzz
+.PHONY: all test lint format reproduce bench datasets clean venv fuzz soak
 
 # The designs on the nonlinear plant (synthesize --objective viability): coarse (a 7 x 17 design grid,
 # shorter searches) keeps make reproduce within a few minutes; DESIGN=fine designs on the default
@@ -269,6 +269,13 @@ datasets: $(STAMP)
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
+
+# The rig soak (issue 14, docs/rig.md): 60 s of crouch-to-stand with every non-ideality and the fault
+# schedule of configs/rig/soak.yaml; prints wall time, faults injected and survived, final state, log
+# end and peak RSS (about 50 s on 2 cores). Not part of make test or make reproduce.
+soak: $(STAMP)
+	mkdir -p $(OUT)
+	$(BIN)/python benchmarks/soak.py --out $(OUT)
 
 clean:
 	rm -rf $(OUT) .pytest_cache .mypy_cache .ruff_cache

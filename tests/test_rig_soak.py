@@ -198,3 +198,18 @@ def test_a_bad_fault_schedule_value_is_a_one_line_config_error_naming_the_key(
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0], res.stderr
     assert not (tmp_path / "run.h5").exists()
+
+
+def test_the_shipped_soak_configs_are_the_defaults_plus_the_fault_schedule() -> None:
+    from orthosis_cli.rig.config import load_rig_configs
+
+    rig = Path(__file__).resolve().parent.parent / "configs" / "rig"
+    cfg, truth = load_rig_configs(rig / "soak.yaml", rig / "truth_soak.yaml", [], None)
+    fi = cfg.faults
+    assert (fi.drop_command_fraction, fi.corrupt_crc_fraction, fi.delay_command_fraction) == (0.02, 0.02, 0.02)
+    assert fi.estop_at_s is not None and fi.recover_after_s is not None
+    assert cfg.experiments.crouch_to_stand.duration_s == 60.0
+    # every non-ideality of truth.yaml on: the defaults but for the stuck sensor
+    assert truth.sensors.stuck is not None
+    assert replace(truth, sensors=replace(truth.sensors, stuck=None)) == Truth()
+    assert replace(cfg, faults=FaultInjection(), experiments=RigConfig().experiments, trace="log") == RigConfig()
