@@ -80,7 +80,7 @@ def test_every_coded_array_carries_the_names_of_its_codes(
 def test_fault_flags_name_their_bits(files: dict[str, Path]) -> None:
     with h5py.File(files["run"]) as fh:
         bits = json.loads(fh["host/fault_flags"].attrs["bits"])
-    assert bits["1"] == "watchdog" and bits["64"] == "host-lost" and len(bits) == 8
+    assert bits["1"] == "watchdog" and bits["64"] == "host-lost" and bits["256"] == "sensor" and len(bits) == 9
 
 
 def test_info_shows_code_names_and_rounds_numbers_without_none(files: dict[str, Path]) -> None:

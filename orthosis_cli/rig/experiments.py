@@ -130,7 +130,9 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
     prev: tuple[Array, Array, Array] | None = None
     t_prev = 0.0
     t_down: float | None = None  # when the device left enabled (recovery)
-    last_reset = last_enable = -RETRY_PERIODS  # periods of the last RESET and re-ENABLE
+    last_reset = -RETRY_PERIODS  # period of the last RESET
+    reenabling = False  # ENABLE sent after a RESET, the device not yet seen enabled
+    t_reenable = 0.0
     period = 0
     while True:
         t = host.t - t0
@@ -138,8 +140,10 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
         u = np.zeros((2, 2))
         guard = np.zeros((2, 2), dtype=bool)
         seen_enabled = seen_enabled or obs.state == State.ENABLED
-        # in real time the first periods after ENABLE may still report ready
-        enabled = first or obs.state == State.ENABLED or (obs.state == State.READY and not seen_enabled)
+        if obs.state != State.READY or t - t_reenable > ENABLE_TIMEOUT_S:
+            reenabling = False  # enabled (or faulted) again; or no answer, and ENABLE goes again below
+        # in real time the first periods after ENABLE (the first, or a recovery's) may still report ready
+        enabled = first or obs.state == State.ENABLED or (obs.state == State.READY and (reenabling or not seen_enabled))
         if not first and not seen_enabled and t > ENABLE_TIMEOUT_S:
             raise RigError(f"device did not enable within {ENABLE_TIMEOUT_S:g} s (state {obs.state.name.lower()})")
         reenable = False
@@ -149,11 +153,11 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
             if obs.state in (State.FAULT, State.SAFE_OFF):
                 if t - t_down >= fi.recover_after_s - 1e-9 and period - last_reset >= RETRY_PERIODS:
                     host.send_control(Command.RESET)
-                    last_reset, last_enable = period, -RETRY_PERIODS
-            elif obs.state == State.READY and period - last_enable >= RETRY_PERIODS:
+                    last_reset = period
+            elif obs.state == State.READY and not reenabling:
                 # RESET done: enable again with this period's command; the law starts afresh, as at the start
-                reenable = enabled = True
-                last_enable = period
+                reenable = reenabling = enabled = True
+                t_reenable = t
                 law, prev = SampledLaw(controller, (2,)), None
         if obs.state == State.ENABLED:
             t_down = None
