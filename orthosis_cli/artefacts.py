@@ -12,6 +12,17 @@ Two containers are used:
 Writes go to a temporary file in the destination directory and are renamed into
 place only when complete, so a failed command never leaves a half-written
 output.  An existing output is refused unless ``overwrite`` is set.
+
+Every HDF5 file this version writes is **sealed**: it starts with a 512-byte HDF5 user block
+(which the HDF5 library skips) whose first line holds the SHA-256 and the size of the rest of the
+file, written after the file was closed.  Readers check the seal before the HDF5 library parses a
+byte, so a file truncated, zero-filled (a crashed copy on a network file system), bit-flipped or
+edited since is refused with exit 3.  That check is what makes damage a clean error rather than a
+hang: the HDF5 library has no checksums on its global heap (where variable-length strings live),
+and a zeroed heap collection sends it into an endless loop.  Files still being written (a
+viability run's partial file, a rig run's log) carry an "open" marker instead and are read
+unverified; so are files of earlier versions, which have no user block.
+``ORTHOSIS_IGNORE_SEAL=1`` reads a sealed file whose contents changed (an edit made on purpose).
 """
 
 from __future__ import annotations
@@ -353,10 +364,11 @@ def write_h5(path: str | Path, prov: Provenance, overwrite: bool = False) -> Ite
 
     with atomic_path(path, overwrite) as tmp:
         try:
-            with h5py.File(tmp, "w") as fh:
+            with h5py.File(tmp, "w", userblock_size=USERBLOCK) as fh:
                 for k, v in prov.as_attrs().items():
                     fh.attrs[k] = v
                 yield fh
+            seal(tmp)
         except OSError as exc:
             # a write that fails half-way (a full disk, a file-size limit, an I/O error) is the output's
             # problem: say so, name the output, and leave nothing behind (atomic_path removes the file)
@@ -404,6 +416,109 @@ def write_yaml_artefact(path: str | Path, prov: Provenance, body: dict[str, Any]
 
 #: the HDF5 format signature (at offset 0 for every file h5py writes without a user block)
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+#: the HDF5 user block in front of every HDF5 file this version writes: it holds the seal
+USERBLOCK = 512
+SEAL_PREFIX = b"orthosis-cli seal v1 "
+OPEN_MARKER = b"orthosis-cli open: being written, not sealed\n"
+
+
+def seal(path: str | Path) -> None:
+    """Write the SHA-256 and size of everything after the user block into the user block of ``path``.
+
+    Called on a finished file (closed by h5py) before it is renamed into place.  A file without the
+    user block (written by an earlier version) is left as it is.
+
+    Parameters
+    ----------
+    path : str or Path
+        An HDF5 file written with a :data:`USERBLOCK`-byte user block.
+    """
+    with open(path, "r+b") as f:
+        if not _has_userblock(f):
+            return  # a file of an earlier version (a partial file resumed): it stays unsealed
+        f.seek(USERBLOCK)
+        digest, size = _digest(f)
+        line = SEAL_PREFIX + f"sha256={digest} size={size}\n".encode()
+        f.seek(0)
+        f.write(line + bytes(USERBLOCK - len(line)))
+
+
+def mark_open(path: str | Path) -> None:
+    """Replace the seal of ``path`` by the "open" marker before it is written again (a resumed run).
+
+    Parameters
+    ----------
+    path : str or Path
+        A sealed (or open) HDF5 file; one without a user block is left as it is.
+    """
+    with open(path, "r+b") as f:
+        if _has_userblock(f):
+            f.seek(0)
+            f.write(OPEN_MARKER + bytes(USERBLOCK - len(OPEN_MARKER)))
+
+
+def _has_userblock(f: Any) -> bool:
+    f.seek(USERBLOCK)
+    return bool(f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE)
+
+
+def _digest(f: Any) -> tuple[str, int]:
+    h = hashlib.sha256()
+    size = 0
+    while block := f.read(1 << 20):
+        h.update(block)
+        size += len(block)
+    return h.hexdigest(), size
+
+
+def seal_state(path: str | Path) -> str:
+    """``sealed`` (verified), ``open`` (being written), or ``none`` (written by an earlier version).
+
+    Raises :class:`ArtefactError` when the seal does not match the contents, or when a file with
+    this version's user block carries neither a seal nor the open marker (its first bytes were damaged).
+
+    Parameters
+    ----------
+    path : str or Path
+        An HDF5 file.
+    """
+    with open(path, "rb") as f:
+        head = f.read(USERBLOCK + len(HDF5_SIGNATURE))
+        if head.startswith(HDF5_SIGNATURE):
+            return "none"
+        if head.startswith(OPEN_MARKER):
+            return "open"
+        if not head.startswith(SEAL_PREFIX):
+            if head[USERBLOCK:] == HDF5_SIGNATURE:
+                raise ArtefactError(f"{path}: damaged HDF5 file (its seal, in the first bytes, is damaged)")
+            return "none"  # not HDF5 at all: the HDF5 library says so
+        first = head.split(b"\n", 1)[0][len(SEAL_PREFIX) :].decode("ascii", "replace")
+        fields = dict(part.split("=", 1) for part in first.split() if "=" in part)
+        if os.environ.get("ORTHOSIS_IGNORE_SEAL", "").strip() not in ("", "0"):
+            return "sealed"
+        try:
+            want_size = int(fields.get("size", ""))
+        except ValueError:
+            raise ArtefactError(f"{path}: damaged HDF5 file (its seal, in the first bytes, is damaged)") from None
+        size = os.fstat(f.fileno()).st_size - USERBLOCK
+        if size < want_size:
+            raise ArtefactError(
+                f"{path}: damaged HDF5 file ({size} bytes after its header where {want_size} were written: "
+                "truncated or copied half-way?)"
+            )
+        if size > want_size:
+            raise ArtefactError(
+                f"{path}: damaged HDF5 file ({size} bytes after its header where {want_size} were written: "
+                "changed since; ORTHOSIS_IGNORE_SEAL=1 reads it anyway)"
+            )
+        f.seek(USERBLOCK)
+        digest, _ = _digest(f)
+        if digest != fields.get("sha256"):
+            raise ArtefactError(
+                f"{path}: damaged HDF5 file (its contents differ from the SHA-256 sealed when it was written: "
+                "damaged, or changed since; ORTHOSIS_IGNORE_SEAL=1 reads it anyway)"
+            )
+        return "sealed"
 
 
 def has_hdf5_suffix(path: str | Path) -> bool:
@@ -432,9 +547,10 @@ def is_hdf5(path: str | Path) -> bool:
         return True
     try:
         with open(path, "rb") as f:
-            return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE
+            head = f.read(USERBLOCK + len(HDF5_SIGNATURE))
     except OSError:
         return False
+    return head.startswith((HDF5_SIGNATURE, SEAL_PREFIX, OPEN_MARKER)) or head[USERBLOCK:] == HDF5_SIGNATURE
 
 
 def _check_kind(path: Path, found: str | None, version: Any, expected: str | Sequence[str] | None) -> None:
@@ -493,6 +609,7 @@ def open_h5(path: str | Path, expected: str | Sequence[str] | None = None) -> It
     p = resolve(path)
     if not p.exists():
         raise InputNotFoundError(f"{p}: file not found")
+    seal_state(p)  # before the HDF5 library parses a byte of a damaged file
     try:
         fh = h5py.File(p, "r")
     except OSError:

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 from hypothesis import strategies as st
 
+from orthosis_cli import artefacts
 from orthosis_cli.config import parse_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -194,7 +195,16 @@ def h5_edit(draw: st.DrawFn, names: list[str], attrs: list[str]) -> list[tuple[s
 
 
 def apply_h5_edits(path: Path, edits: list[tuple[str, str, Any]]) -> None:
-    """Apply :func:`h5_edit`'s edits to ``path`` in place."""
+    """Apply :func:`h5_edit`'s edits to ``path`` in place, and seal it again.
+
+    The new seal stands for a writer that got the contents wrong (a bug, another version): without it
+    every edit would end at the seal check, and the readers' own checks would go untested.
+    """
+    _edit(path, edits)
+    artefacts.seal(path)  # a no-op on a file without a user block (a shipped dataset of an earlier version)
+
+
+def _edit(path: Path, edits: list[tuple[str, str, Any]]) -> None:
     with h5py.File(path, "a") as fh:
         for op, name, value in edits:
             if op == "attr":

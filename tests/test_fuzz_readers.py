@@ -507,3 +507,173 @@ def test_a_damaged_rig_run_ends_in_a_clean_info(
         tmp_path_factory.mktemp("fuzz"),
         out_name="-",
     )
+
+
+# -- synthesis and design artefacts, a partial map, robustness and savable shards -----------------
+
+#: a design of 2 x 2 cells over 0.5 s, two generations of four: about 3 s
+TINY_DESIGN = ["grid.knee_points=2", "grid.hip_points=2", "duration_s=0.5", "cma.max_generations=2"]
+TINY_DESIGN += ["cma.popsize=4", "cma.restarts=0", "pareto.enabled=false", "held_out.enabled=false"]
+#: a savable map of 2 x 2 cells over 0.5 s on a coarse mesh, one cell a chunk: about 0.3 s a cell
+TINY_SAVABLE = ["grid.knee_points=2", "grid.hip_points=2", "chunk_cells=1", "duration_s=0.5"]
+TINY_SAVABLE += ["collocation.intervals=6", "collocation.degree=2", "collocation.first_interval_s=0.05"]
+#: the partial map's config: 2 x 4 cells in chunks of 2, cut after 2 of its 4 chunks
+PARTIAL_SETS = ["duration_s=0.05", "grid.knee_points=2", "grid.hip_points=4", "chunk_cells=2"]
+
+
+def _sets(values: list[str]) -> list[str]:
+    return [a for kv in values for a in ("--set", kv)]
+
+
+def _ok(args: list[str]) -> None:
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+
+
+@pytest.fixture(scope="module")
+def synthesis_h5(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A pole-placement synthesis artefact and a tiny design artefact, as synthesize writes them."""
+    d = tmp_path_factory.mktemp("synthesis")
+    out = {"synthesis": d / "synth.h5", "design": d / "design.h5"}
+    args = ["synthesize", "--model", str(PAPER / "model.yaml"), "--type", "mbc"]
+    pole = _sets(["starts=1", "sampling_budget=2000"])
+    _ok(
+        [*args, "--config", str(PAPER / "synthesize_mbc.yaml"), *pole, "--workers", "1", "--out", str(out["synthesis"])]
+    )
+    design = ["--objective", "viability", "--config", str(PAPER / "design_mbc.yaml"), *_sets(TINY_DESIGN)]
+    _ok([*args, *design, "--out", str(out["design"])])
+    return out
+
+
+@pytest.mark.parametrize("kind", ["synthesis", "design"])
+def test_a_damaged_synthesis_artefact_ends_in_a_clean_exit_as_a_controller(
+    kind: str, synthesis_h5: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    scratch = tmp_path_factory.mktemp("fuzz")
+    sim = _short_sim(scratch)
+    _fuzz_h5(
+        f"{kind} artefact (simulate --controller)",
+        synthesis_h5[kind],
+        lambda f, out: _simulate(PAPER / "model.yaml", f, sim, out),
+        15,
+        scratch,
+    )
+
+
+def test_a_damaged_synthesis_artefact_ends_in_a_clean_info(
+    synthesis_h5: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    _fuzz_h5(
+        "synthesis artefact (info)",
+        synthesis_h5["synthesis"],
+        lambda f, out: ["info", str(f)],
+        10,
+        tmp_path_factory.mktemp("fuzz"),
+        out_name="-",
+    )
+
+
+def _viability_args(sets: list[str]) -> list[str]:
+    args = ["viability", "--model", str(PAPER / "model.yaml"), "--controller", str(PAPER / "mbc.yaml")]
+    return [*args, "--config", str(PAPER / "viability.yaml"), *_sets(sets), "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def partial_map(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A viability run's partial file: 2 of its 4 chunks done, as an interrupted run leaves it."""
+    d = tmp_path_factory.mktemp("partial")
+
+    def cut(done: int, total: int) -> None:
+        if 2 <= done < total:
+            raise KeyboardInterrupt  # what Ctrl-C does between chunks
+
+    res = runner.invoke(app, [*_viability_args(PARTIAL_SETS), "--out", str(d / "map.h5")])
+    assert res.exit_code == 0, res.output  # the whole run works; now the interrupted one
+    from orthosis_cli.errors import InterruptedRunError
+    from orthosis_cli.jobs import viability as job
+
+    with pytest.raises(InterruptedRunError):
+        job.run(
+            PAPER / "model.yaml",
+            PAPER / "mbc.yaml",
+            d / "cut.h5",
+            config=PAPER / "viability.yaml",
+            sets=PARTIAL_SETS,
+            workers=1,
+            progress=cut,
+        )
+    part = d / "cut.partial.h5"
+    assert part.exists()
+    return part
+
+
+def test_a_damaged_partial_map_ends_in_a_clean_resume(
+    partial_map: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    scratch = tmp_path_factory.mktemp("fuzz")
+    raw = partial_map.read_bytes()
+    names, attrs = _names(partial_map)
+    edits = st.one_of(
+        byte_damage(len(raw)).map(lambda m: ("bytes", m)),
+        h5_edit(names, attrs).map(lambda e: ("edits", e)),
+    )
+
+    @fuzz(20)
+    @given(edits)
+    def one(mutation: tuple[str, object]) -> None:
+        d = Path(tempfile.mkdtemp(dir=scratch))
+        out = d / "cut.h5"
+        f = d / partial_map.name
+        how, what = mutation
+        with time_limit():
+            if how == "bytes":
+                f.write_bytes(damage(raw, what))  # type: ignore[arg-type]
+            else:
+                shutil.copy(partial_map, f)
+                apply_h5_edits(f, what)  # type: ignore[arg-type]
+        _run(
+            "viability partial file (viability --resume)",
+            [*_viability_args(PARTIAL_SETS), "--out", str(out), "--resume"],
+            [f],
+            out,
+        )
+        shutil.rmtree(d)
+
+    one()
+
+
+@pytest.fixture(scope="module")
+def shards(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Path]]:
+    """The two shards of a small robustness run and of a tiny savable map, as the commands write them."""
+    d = tmp_path_factory.mktemp("shards")
+    rob = ["robustness", "--model", str(PAPER / "model.yaml"), "--controller", str(PAPER / "mbc.yaml")]
+    rob += ["--config", str(PAPER / "robustness.yaml"), "--set", "duration_s=0.05", "--workers", "1"]
+    sav = [
+        "savable",
+        "--model",
+        str(PAPER / "model.yaml"),
+        "--config",
+        str(PAPER / "savable.yaml"),
+        *_sets(TINY_SAVABLE),
+    ]
+    out: dict[str, tuple[Path, Path]] = {}
+    for name, args in (("robustness", rob), ("savable", sav)):
+        pair = (d / f"{name}_1.h5", d / f"{name}_2.h5")
+        for k, p in enumerate(pair, start=1):
+            _ok([*args, "--shard", f"{k}/2", "--out", str(p)])
+        out[name] = pair
+    return out
+
+
+@pytest.mark.parametrize("kind", ["robustness", "savable"])
+def test_a_damaged_shard_ends_in_a_clean_merge(
+    kind: str, shards: dict[str, tuple[Path, Path]], tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    first, other = shards[kind]
+    _fuzz_h5(
+        f"{kind} shard (merge)",
+        first,
+        lambda f, out: ["merge", str(f), str(other), "--out", str(out)],
+        15,
+        tmp_path_factory.mktemp("fuzz"),
+    )

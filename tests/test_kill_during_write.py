@@ -20,6 +20,9 @@ import h5py
 import pytest
 from fuzz_support import FACTOR, PAPER, ROOT, tally, write_report
 
+from orthosis_cli import artefacts
+from orthosis_cli.errors import ArtefactError
+
 IDENT = ROOT / "configs" / "identify"
 DATA = ROOT / "datasets"
 MODEL = str(PAPER / "model.yaml")
@@ -138,6 +141,13 @@ def _writers(d: Path) -> dict[str, tuple[list[str], float]]:
 def _whole_or_absent(out: Path) -> str | None:
     if not out.exists():
         return None
+    try:
+        state = artefacts.seal_state(out)
+    except ArtefactError as exc:
+        return f"{out}: {exc}"
+    # every output is sealed once whole; a rig run's log, written in place, is open until its run ends
+    if state != "sealed" and not (state == "open" and out.name.startswith("run-rig")):
+        return f"{out} is {state}, not sealed"
     try:
         with h5py.File(out, "r") as fh:
             if "kind" not in fh.attrs:

@@ -191,3 +191,17 @@ def test_the_shipped_and_fine_designs_pass_the_search_guards() -> None:
     assert cfg.cma.evaluations_bound() == 16 * 40 + 32 * 40
     # and a search four times as long on the same grid runs without a flag
     from_mapping(DesignConfig, {"cma": {"max_generations": 160, "max_evaluations": 16000}})
+
+
+def test_a_lowered_work_limit_refuses_only_the_designs_that_exceed_it(paper_dir: Path, tmp_path: Path) -> None:
+    # the built-in design is never built at import time, where it would be judged against a limit meant for
+    # another job: a pole-placement synthesis under a low ORTHOSIS_LIMIT_WORK runs
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "ORTHOSIS_LIMIT_WORK": "2e7"}
+    args = [sys.executable, "-m", "orthosis_cli", "synthesize", "--model", str(paper_dir / "model.yaml")]
+    args += ["--type", "mbc", "--config", str(paper_dir / "synthesize_mbc.yaml"), "--set", "starts=1"]
+    res = subprocess.run([*args, "--out", str(tmp_path / "s.h5")], env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr

@@ -191,7 +191,7 @@ class SynthesisResult:
 def synthesize(
     model: Model,
     kind: str,
-    cfg: PolePlacementConfig = PolePlacementConfig(),
+    cfg: PolePlacementConfig | None = None,
     seed: int = 0,
     executor: Any = None,
     progress: ProgressFn | None = None,
@@ -205,7 +205,7 @@ def synthesize(
         The plant model (linearised about upright in ``cfg.friction_mode``).
     kind : str
         ``"mbc"`` or ``"lqr"``.
-    cfg : PolePlacementConfig
+    cfg : PolePlacementConfig, optional
         Objective, starts, optimiser settings and the selection rule.
     seed : int
         Root seed; the sampler and each start get independent child streams.
@@ -217,7 +217,7 @@ def synthesize(
         ``screen(problem, starts)`` judges every start before selection; required by
         ``selection: lowest-J-screened``.
     """
-
+    cfg = cfg if cfg is not None else PolePlacementConfig()  # built per call: guards read the limits now
     if seed < 0:
         raise SynthesisError(f"--seed: expected a non-negative integer, got {seed}")
     if cfg.selection == "lowest-J-screened" and screen is None:

@@ -48,7 +48,7 @@ class SynthesisConfig(PolePlacementConfig):
 def synthesize(
     model: Model,
     kind: str,
-    cfg: SynthesisConfig = SynthesisConfig(),
+    cfg: SynthesisConfig | None = None,
     seed: int = 0,
     executor: Any = None,
     progress: ProgressFn | None = None,
@@ -61,7 +61,7 @@ def synthesize(
         The plant model.
     kind : str
         ``"mbc"`` or ``"lqr"``.
-    cfg : SynthesisConfig
+    cfg : SynthesisConfig, optional
         The command's config.
     seed : int
         Root seed (see :func:`orthosis_cli.control.synthesis.synthesize`).
@@ -70,5 +70,6 @@ def synthesize(
     progress : callable, optional
         Called as ``progress(done, total, best_J)`` after every finished start.
     """
+    cfg = cfg if cfg is not None else SynthesisConfig()  # built per call: guards read the limits now
     screen = make_screen(model, cfg.screen) if cfg.screen.enabled else None
     return pole_placement.synthesize(model, kind, cfg, seed, executor, progress, screen=screen)

@@ -251,8 +251,8 @@ def design_objective(
         The plant and the controller's model.
     param : Parametrisation
         What a decision vector means.
-    cfg : DesignConfig
-        The design.
+    cfg : DesignConfig, optional
+        The design (default: the built-in one).
     limit : float, optional
         The torque limit (default: ``cfg.torque_limit_nm``; the Pareto front changes it).
     executor : Executor, optional
@@ -506,7 +506,7 @@ DesignProgress = Callable[[str, int, float, float], None]
 def design(
     model: Model,
     kind: str,
-    cfg: DesignConfig = DesignConfig(),
+    cfg: DesignConfig | None = None,
     seed: int = 0,
     executor: Any = None,
     progress: DesignProgress | None = None,
@@ -521,8 +521,8 @@ def design(
         The plant and the controller's model.
     kind : str
         ``mbc``, ``lqr`` or ``linear`` (:mod:`orthosis_cli.design.parametrisation`).
-    cfg : DesignConfig
-        The design.
+    cfg : DesignConfig, optional
+        The design (default: the built-in one).
     seed : int
         The seed of CMA-ES (and of a random start).
     executor : Executor, optional
@@ -534,6 +534,8 @@ def design(
     start_weights : (Q, R), optional
         The start's LQR weights (``lqr`` from a synthesis).
     """
+    # the default is built per call, not at import: its guards read the ORTHOSIS_LIMIT_* of the moment
+    cfg = cfg if cfg is not None else DesignConfig()
     if seed < 0:
         raise SynthesisError(f"--seed: expected a non-negative integer, got {seed}")
     t0 = time.perf_counter()

@@ -6,7 +6,9 @@ file is created at its final path (after the usual refusal of an existing
 output without ``--overwrite``) with root attribute ``complete = False``; rows
 are buffered and appended to resizable datasets every ``chunk_periods``
 periods, followed by a flush.  ``complete`` is set True only when the run
-ended normally and the metrics are written; a reader must check it.
+ended normally and the metrics are written; a reader must check it.  The file
+carries the "open" marker while it is written and is sealed when it is closed
+(see :mod:`orthosis_cli.artefacts`).
 
 Layout (``kind = orthosis/rig-run``):
 
@@ -30,7 +32,7 @@ from typing import Any
 import can
 import numpy as np
 
-from orthosis_cli.artefacts import RIG_RUN_KIND, Provenance, check_output, open_h5
+from orthosis_cli.artefacts import RIG_RUN_KIND, USERBLOCK, Provenance, check_output, mark_open, open_h5, seal
 from orthosis_cli.errors import ArtefactError
 
 
@@ -43,7 +45,9 @@ class RunRecorder:
         import h5py
 
         self.path = check_output(path, overwrite, ("hdf5",))
-        self.fh = h5py.File(self.path, "w")
+        h5py.File(self.path, "w", userblock_size=USERBLOCK).close()
+        mark_open(self.path)  # read unverified until close() seals it (a killed run keeps what it recorded)
+        self.fh = h5py.File(self.path, "r+")
         for k, v in prov.as_attrs().items():
             self.fh.attrs[k] = v
         self.fh.attrs["complete"] = False
@@ -162,6 +166,7 @@ class RunRecorder:
         self.fh.attrs["complete"] = bool(complete)
         self.fh.flush()
         self.fh.close()
+        seal(self.path)
 
 
 def _describe_coded(ds: Any, name: str) -> None:

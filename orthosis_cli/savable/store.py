@@ -261,7 +261,7 @@ def read_savable(path: str | Path) -> SavableMap:
     """
     with artefacts.open_h5(path, SAVABLE_KIND) as fh:
         try:
-            return SavableMap(
+            m = SavableMap(
                 knee_deg=fh["knee_deg"][()],
                 hip_deg=fh["hip_deg"][()],
                 outcome=fh["outcome"][()],
@@ -275,6 +275,44 @@ def read_savable(path: str | Path) -> SavableMap:
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: savable artefact lacks {exc}") from None
+    _check_layout(m, Path(path))
+    return m
+
+
+def _check_layout(m: SavableMap, path: Path) -> None:
+    # the attributes can be intact while the datasets were damaged or edited: check shapes, types and the
+    # chunk bookkeeping before any cell is used
+    def bad(what: str) -> ArtefactError:
+        return ArtefactError(f"{path}: damaged savable artefact ({what})")
+
+    if m.knee_deg.ndim != 1 or m.hip_deg.ndim != 1 or m.knee_deg.dtype.kind != "f" or m.hip_deg.dtype.kind != "f":
+        raise bad("/knee_deg and /hip_deg must be lists of angles")
+    shape = (m.hip_deg.size, m.knee_deg.size)
+    for name, a, kind in (
+        ("outcome", m.outcome, "i"),
+        ("solver_status", m.solver_status, "i"),
+        *((k, v, "f") for k, v in m.maps.items()),
+    ):
+        if a.shape != shape or a.dtype.kind != kind:
+            raise bad(f"/{name} has shape {a.shape} of {a.dtype}, expected {shape}")
+    if not np.isin(m.outcome, [NOT_DONE, *range(len(OUTCOME_NAMES))]).all():
+        raise bad("/outcome holds codes that are no outcome")
+    nt = m.t.shape[0] if m.t.ndim == 1 else -1
+    for name, a in (("x", m.x), ("u", m.u)):
+        if a.ndim != 4 or a.shape[:3] != (*shape, nt) or a.dtype.kind != "f":
+            raise bad(f"/trajectories/{name} has shape {a.shape}, expected {shape} x {nt} boundaries")
+    counts = {}
+    for key in ("n_chunks", "chunk_cells"):
+        v = m.attrs.get(key)
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or int(v) < 1:
+            raise bad(f"its {key} attribute {v!r:.40} is not a count")
+        counts[key] = int(v)
+    try:
+        done = json.loads(str(m.attrs.get("chunks_done")))
+    except ValueError:
+        done = None
+    if not isinstance(done, list) or not all(isinstance(c, int) and 0 <= c < counts["n_chunks"] for c in done):
+        raise bad(f"its chunks_done attribute is not a list of chunks of 0..{counts['n_chunks'] - 1}")
 
 
 def merge(

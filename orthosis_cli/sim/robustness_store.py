@@ -160,9 +160,33 @@ def read_shard(path: Path) -> Shard:
     with artefacts.open_h5(path, artefacts.ROBUSTNESS_KIND) as fh:
         try:
             attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()}
-            return Shard(path, attrs, fh["rows/index"][()], fh["rows/raw"][()], fh["rows/chunk_done"][()])
+            shard = Shard(path, attrs, fh["rows/index"][()], fh["rows/raw"][()], fh["rows/chunk_done"][()])
         except KeyError as exc:
             raise ArtefactError(f"{path}: robustness artefact lacks {exc}") from None
+    _check_shard(shard)
+    return shard
+
+
+def _check_shard(s: Shard) -> None:
+    # the identity attributes can be intact while the rows were damaged or edited: check them before use
+    def bad(what: str) -> ArtefactError:
+        return ArtefactError(f"{s.path}: damaged robustness shard ({what})")
+
+    counts = {}
+    for key, least in (("n_rows", 1), ("n_chunks", 1), ("n_cells", 0), ("n_map_tasks", 0)):
+        v = s.attrs.get(key)
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or int(v) < least:
+            raise bad(f"its {key} attribute {v!r:.40} is not a count")
+        counts[key] = int(v)
+    idx, raw, done = (np.asarray(a) for a in (s.index, s.raw, s.chunk_done))
+    if idx.ndim != 1 or idx.dtype.kind not in "iu":
+        raise bad("/rows/index is not a list of row numbers")
+    if idx.size and (idx.min() < 0 or idx.max() >= counts["n_rows"] or np.unique(idx).size != idx.size):
+        raise bad(f"/rows/index holds rows outside 0..{counts['n_rows'] - 1}, or a row twice")
+    if raw.shape != (idx.size, kernel.N_FIELDS) or raw.dtype.kind != "f":
+        raise bad(f"/rows/raw has shape {raw.shape}, expected {(idx.size, kernel.N_FIELDS)} numbers")
+    if done.shape != (counts["n_chunks"],) or done.dtype.kind != "b":
+        raise bad(f"/rows/chunk_done is not {counts['n_chunks']} flags")
 
 
 def combine_shards(shards: Sequence[Shard]) -> tuple[dict[str, Any], Array]:
@@ -251,18 +275,23 @@ def read_task_meta(path: Path) -> tuple[list[Task], tuple[Array, Array, Array] |
         A robustness artefact or shard.
     """
     with artefacts.open_h5(path, artefacts.ROBUSTNESS_KIND) as fh:
-        t = fh["tasks"]
-        crit = [c.decode() for c in t["criterion"][()]]
-        labels = [c.decode() for c in t["label"][()]]
-        none = np.zeros(0)
-        tasks = [
-            Task(c, int(lv), int(rep), float(v), none, none, lab)
-            for c, lv, rep, v, lab in zip(
-                crit, t["level"][()], t["repetition"][()], t["value"][()], labels, strict=True
-            )
-        ]
-        layout = None
-        if "map_layout" in fh:
-            ml = fh["map_layout"]
-            layout = (ml["knee_deg"][()], ml["hip_deg"][()], ml["balanced"][()])
+        try:
+            t = fh["tasks"]
+            crit = [c.decode() for c in t["criterion"][()]]
+            labels = [c.decode() for c in t["label"][()]]
+            none = np.zeros(0)
+            tasks = [
+                Task(c, int(lv), int(rep), float(v), none, none, lab)
+                for c, lv, rep, v, lab in zip(
+                    crit, t["level"][()], t["repetition"][()], t["value"][()], labels, strict=True
+                )
+            ]
+            layout = None
+            if "map_layout" in fh:
+                ml = fh["map_layout"]
+                layout = (ml["knee_deg"][()], ml["hip_deg"][()], ml["balanced"][()])
+        except (KeyError, TypeError, ValueError, AttributeError, UnicodeDecodeError) as exc:
+            # a task table of unequal columns, numbers where names belong, text that is not UTF-8
+            detail = str(exc).strip("\"'")[:80]
+            raise ArtefactError(f"{path}: damaged robustness artefact (its /tasks table: {detail})") from None
         return tasks, layout

@@ -108,12 +108,15 @@ class RunIdentity:
             The file, named in the error.
         """
         try:
+            n_chunks = attrs["n_chunks"]
+            if not isinstance(n_chunks, (int, np.integer)) or isinstance(n_chunks, bool) or int(n_chunks) < 1:
+                raise ArtefactError(f"{path}: damaged viability file (n_chunks {n_chunks!r:.40} is not a count)")
             return cls(
                 grid_sha256=str(attrs["grid_sha256"]),
                 config_sha256=str(attrs["config_sha256"]),
                 model_sha256=str(attrs["model_sha256"]),
                 controller_sha256=str(attrs["controller_sha256"]),
-                n_chunks=int(attrs["n_chunks"]),
+                n_chunks=int(n_chunks),
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: viability artefact lacks the {exc} attribute") from None
@@ -203,7 +206,7 @@ def _create(path: Path, prov: Any, ident: RunIdentity, cfg: ViabilityConfig, sha
 
     knee, hip = cfg.grid.axes()
     tmp = path.with_name("." + path.name + ".tmp")
-    with h5py.File(tmp, "w") as fh:
+    with h5py.File(tmp, "w", userblock_size=artefacts.USERBLOCK) as fh:
         for k, v in prov.as_attrs().items():
             fh.attrs[k] = v
         for k, v in ident.attrs().items():
@@ -222,6 +225,7 @@ def _create(path: Path, prov: Any, ident: RunIdentity, cfg: ViabilityConfig, sha
         for name in CELL_DATASETS:
             fh.create_dataset(name, shape=shape, dtype=np.float64, fillvalue=np.nan, chunks=(rows, knee.size))
         fh.create_dataset("chunk_done", shape=(ident.n_chunks,), dtype=bool, fillvalue=False)
+    artefacts.mark_open(tmp)  # appended to chunk by chunk: sealed when interrupted or finished
     os.replace(tmp, path)
 
 
@@ -360,6 +364,7 @@ def _run_locked(
                 raise ConfigError(
                     f"{part}: cannot resume, it is shard {fh.attrs.get('shard')}, not {shard[0]}/{shard[1]}"
                 )
+            _check_shard_layout(fh, part, found, "partial file")
     else:
         _create(part, prov, ident, cfg, shard)
 
@@ -383,8 +388,10 @@ def _run_locked(
     ex = executor if executor is not None else SerialExecutor()
     n_done_before = len(mine) - len(todo)
     finished = 0
+    interrupted: InterruptedRunError | None = None
     if progress is not None:
         progress(n_done_before, len(mine))
+    artefacts.mark_open(part)  # from here on the file changes: a kill leaves it open (unverified), never sealed stale
     with h5py.File(part, "r+") as fh, deferred_interrupts() as stop:
         try:
             for _, (c, cells) in ex.imap_unordered(run_chunk, tasks):
@@ -406,9 +413,13 @@ def _run_locked(
                 f"interrupted: {kept} of {len(mine)} chunks kept in {part}; rerun with --resume to continue"
             )
             err.exit_code = stop.exit_code
-            raise err from None
-        fr = _write_fractions(fh)
-        fh.attrs["complete"] = True
+            interrupted = err
+        else:
+            fr = _write_fractions(fh)
+            fh.attrs["complete"] = True
+    artefacts.seal(part)  # closed: its chunks so far are whole, and a resume can check them
+    if interrupted is not None:
+        raise interrupted from None
     artefacts.publish(part, out, overwrite)
     return ViabilityRun(out=out, fractions=fr, chunks_run=finished, chunks_total=len(mine), shard=shard)
 
@@ -417,6 +428,7 @@ def _run_locked(
 def _open_partial(part: Path) -> Iterator[Any]:
     import h5py
 
+    artefacts.seal_state(part)  # an interrupted run sealed it; a killed one left it open
     try:
         fh = h5py.File(part, "r")
     except OSError:  # a run killed inside a write: its chunks cannot be trusted
@@ -551,23 +563,28 @@ def _read_shard_cells(src: Any, chunk_cells: int, layout: bool) -> _ShardCells:
     return _ShardCells(nk, chunks, axes, specs)
 
 
-def _check_shard_layout(fh: Any, path: Path, ident: RunIdentity) -> None:
+def _check_shard_layout(fh: Any, path: Path, ident: RunIdentity, what: str = "viability shard") -> None:
     # the identity attributes can be intact while the datasets were damaged or edited: check the axes
-    # against the identity's hash and every per-cell dataset's shape before any of them is copied
+    # against the identity's hash and every per-cell dataset's shape and type before any of them is used
     for name in ("knee_deg", "hip_deg", "chunk_done", "outcome", *CELL_DATASETS):
-        if name not in fh:
-            raise ArtefactError(f"{path}: damaged viability shard (no /{name})")
+        if name not in fh or not hasattr(fh[name], "shape"):
+            raise ArtefactError(f"{path}: damaged {what} (no /{name})")
     knee, hip = np.asarray(fh["knee_deg"][()], dtype=float), np.asarray(fh["hip_deg"][()], dtype=float)
     if knee.ndim != 1 or hip.ndim != 1 or _sha(knee.tobytes() + hip.tobytes()) != ident.grid_sha256:
-        raise ArtefactError(f"{path}: damaged viability shard (/knee_deg or /hip_deg differs from its grid_sha256)")
+        raise ArtefactError(f"{path}: damaged {what} (/knee_deg or /hip_deg differs from its grid_sha256)")
     shape = (hip.size, knee.size)
     for name in ("outcome", *CELL_DATASETS):
         if fh[name].shape != shape:
-            raise ArtefactError(
-                f"{path}: damaged viability shard (/{name} has shape {fh[name].shape}, expected {shape})"
-            )
+            raise ArtefactError(f"{path}: damaged {what} (/{name} has shape {fh[name].shape}, expected {shape})")
     if fh["chunk_done"].shape != (ident.n_chunks,):
-        raise ArtefactError(f"{path}: damaged viability shard (/chunk_done is not {ident.n_chunks} chunks long)")
+        raise ArtefactError(f"{path}: damaged {what} (/chunk_done is not {ident.n_chunks} chunks long)")
+    kinds = {"outcome": "i", "chunk_done": "b", **{name: "f" for name in CELL_DATASETS}}
+    for name, kind in kinds.items():
+        if fh[name].dtype.kind != kind:
+            raise ArtefactError(f"{path}: damaged {what} (/{name} is of type {fh[name].dtype}, not as written)")
+    codes = fh["outcome"][()]
+    if not np.isin(codes, [NOT_DONE, *range(len(OUTCOME_NAMES))]).all():
+        raise ArtefactError(f"{path}: damaged {what} (/outcome holds codes that are no outcome)")
 
 
 def _read_flat(ds: Any, start: int, stop: int, nk: int) -> Array:
