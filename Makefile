@@ -79,8 +79,9 @@ $(STAMP): pyproject.toml setup.py orthosis_cli/sim/_kernel.c orthosis_cli/sim/_k
 
 venv: $(STAMP)
 
+# pytest-xdist: one worker per core (the suite takes about 14 CPU minutes; 7.5 minutes on 2 cores)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 # Many more fuzz examples and kill trials than make test runs: ORTHOSIS_FUZZ times each reader's and writer's
 # count (tests/fuzz_support.py); the examples tried and clean per reader go to $(OUT)/fuzz_report.json.
@@ -89,7 +90,7 @@ fuzz: $(STAMP)
 	mkdir -p $(OUT)
 	rm -f $(OUT)/fuzz_report.json
 	ORTHOSIS_FUZZ=$(FUZZ) ORTHOSIS_FUZZ_REPORT=$(abspath $(OUT))/fuzz_report.json \
-	  $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_fuzz_readers.py tests/test_kill_during_write.py
+	  $(BIN)/python -m pytest -q -n auto -p no:cacheprovider tests/test_fuzz_readers.py tests/test_kill_during_write.py
 	cat $(OUT)/fuzz_report.json
 
 lint: $(STAMP)

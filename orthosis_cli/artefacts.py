@@ -727,7 +727,14 @@ def describe(path: str | Path) -> dict[str, Any]:
             fh.visititems(visit)
         if "inputs" in attrs and isinstance(attrs["inputs"], str):
             attrs["inputs"] = json.loads(attrs["inputs"])
-        return {"path": str(p), "format": "hdf5", "attributes": attrs, "contents": contents}
+        seal = {"sealed": "verified (sha256)", "open": "open (being written, unverified)", "none": "none"}
+        return {
+            "path": str(p),
+            "format": "hdf5",
+            "seal": seal[seal_state(p)],
+            "attributes": attrs,
+            "contents": contents,
+        }
 
     data = read_yaml(p)
     header = {k: data.get(k) for k in ("kind", "schema_version", "provenance") if k in data}

@@ -50,12 +50,18 @@ def write_report() -> None:
     path = os.environ.get("ORTHOSIS_FUZZ_REPORT")
     if not path or not STATS:
         return
+    import fcntl
+
     p = Path(path)
-    old = json.loads(p.read_text()) if p.exists() else {}
-    for k, (tried, clean) in STATS.items():
-        t0, c0 = old.get(k, {}).get("tried", 0), old.get(k, {}).get("clean", 0)
-        old[k] = {"tried": t0 + tried, "clean": c0 + clean}
-    p.write_text(json.dumps(old, indent=2, sort_keys=True))
+    # pytest-xdist's workers each add their own tallies: one at a time, through a lock file
+    with open(p.with_name(p.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        old = json.loads(p.read_text()) if p.exists() else {}
+        for k, (tried, clean) in STATS.items():
+            t0, c0 = old.get(k, {}).get("tried", 0), old.get(k, {}).get("clean", 0)
+            old[k] = {"tried": t0 + tried, "clean": c0 + clean}
+        p.write_text(json.dumps(old, indent=2, sort_keys=True))
+    STATS.clear()  # a module's teardown reports its own examples once
 
 
 SPECIALS: list[Any] = [

@@ -112,6 +112,20 @@ def test_missing_hdf5_dataset_is_named(tmp_path: Path) -> None:
     _expect_error(tmp_path, ["identify-thigh-torso", "--data", str(src)], src, "missing dataset /u_nm")
 
 
+@pytest.mark.parametrize("bad", [math.nan, 2.0])
+def test_an_ankle_load_direction_other_than_plus_or_minus_one_is_named(tmp_path: Path, bad: float) -> None:
+    src = tmp_path / "ankle_load.h5"
+    with h5py.File(DATA / "ankle_load.h5", "r") as fin, h5py.File(src, "w") as fout:
+        for k, v in fin.attrs.items():
+            fout.attrs[k] = v
+        for name in ("moment_nm", "angle_rad"):
+            fout[name] = fin[name][()]
+        direction = fin["direction"][()].astype(float)
+        direction[3] = bad  # a NaN used to be cast to an arbitrary integer
+        fout["direction"] = direction
+    _expect_error(tmp_path, ["identify-ankle", "--data", str(src)], src, "direction must be -1, 0 or +1")
+
+
 def test_wrong_experiment_is_refused(tmp_path: Path) -> None:
     src = DATA / "ankle_load.h5"
     _expect_error(tmp_path, ["identify-thigh-torso", "--data", str(src)], src, "'ankle-load'", "thigh-torso")

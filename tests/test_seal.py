@@ -39,6 +39,8 @@ def test_a_written_artefact_is_sealed_and_reads_as_plain_hdf5(trajectory: Path) 
     assert trajectory.read_bytes().startswith(artefacts.SEAL_PREFIX + b"sha256=")
     with h5py.File(trajectory, "r") as fh:  # the user block is invisible to any HDF5 reader
         assert fh.attrs["kind"] == artefacts.TRAJECTORY_KIND
+    res = runner.invoke(app, ["info", str(trajectory)])
+    assert res.exit_code == 0 and "  seal:            verified (sha256)\n" in res.stdout
 
 
 def test_a_zero_filled_block_is_refused_before_hdf5_reads_it(trajectory: Path, tmp_path: Path) -> None:

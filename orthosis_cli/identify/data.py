@@ -220,7 +220,10 @@ def read_ankle(
     check_finite(src, "angle_rad", angle)
     check_count(src, "ankle-load", moment.size, min_points, "to fit the six parameters of Eq. 8")
     check_radians(src, "angle_rad", angle, max_angle_span_rad)
-    return AnkleData(moment=moment, angle=angle, direction=np.asarray(direction).astype(int), source=src)
+    direction = np.asarray(direction, dtype=float)
+    if direction.shape != moment.shape or not np.isin(direction, (-1.0, 0.0, 1.0)).all():
+        raise DataError(f"{src}: direction must be -1, 0 or +1 per load point, one per moment_nm")
+    return AnkleData(moment=moment, angle=angle, direction=direction.astype(int), source=src)
 
 
 def read_shank(

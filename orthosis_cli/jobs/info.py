@@ -61,6 +61,8 @@ def run(file: Path) -> JobResult:
     lines = [f"{d['path']}  ({d['format']})"]
     lines.append(f"  {'kind:':<16} {attrs.get('kind', '(none: hand-written)')}")
     lines.append(f"  {'schema_version:':<16} {attrs.get('schema_version', '-')}")
+    if "seal" in d:
+        lines.append(f"  {'seal:':<16} {d['seal']}")
     prov = attrs.get("provenance", attrs)
     for key in ("created", "tool_version"):
         if key in prov:
