@@ -358,14 +358,39 @@ def _show(value: Any) -> str:
     return f"{value!r}"
 
 
+def unknown_key(key: str, names: Sequence[str], width: int = 160) -> str:
+    """The message for an unknown ``key``: the closest allowed name, and the allowed ones within ``width``.
+
+    Parameters
+    ----------
+    key : str
+        The key given.
+    names : sequence of str
+        The keys allowed there.
+    width : int
+        Characters of the allowed list shown before it is cut (with how many were left out).
+    """
+    import difflib
+
+    close = difflib.get_close_matches(key, names, n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    shown: list[str] = []
+    for n in sorted(names):
+        if shown and len(", ".join([*shown, n])) > width:
+            break
+        shown.append(n)
+    rest = len(names) - len(shown)
+    listed = ", ".join(shown) + (f" and {rest} more" if rest else "")
+    return f"unknown key ({hint}expected one of: {listed})"
+
+
 def _build(cls: type[T], data: Mapping[str, Any], where: str) -> T:
     hints = get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
     prefix = where if where.endswith(" ") else f"{where}."
     unknown = [k for k in data if k not in fields]
     if unknown:
-        allowed = ", ".join(sorted(fields))
-        raise ConfigError(f"{prefix}{unknown[0]}: unknown key (expected one of: {allowed})")
+        raise ConfigError(f"{prefix}{unknown[0]}: {unknown_key(str(unknown[0]), list(fields))}")
     kwargs: dict[str, Any] = {}
     for name, f in fields.items():
         key = f"{prefix}{name}"
@@ -427,7 +452,7 @@ def check_override_keys(cls: type, overrides: Sequence[str], option: str = "--se
             names = sorted(f.name for f in dataclasses.fields(tp) if f.init)
             if part not in names:
                 where = f"{shown_prefix}{'.'.join(parts[: i + 1])}"
-                raise ConfigError(f"{option} {where}: unknown key (expected one of: {', '.join(names)})")
+                raise ConfigError(f"{option} {where}: {unknown_key(part, names)}")
             tp = get_type_hints(tp)[part]
 
 

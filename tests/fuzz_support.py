@@ -34,6 +34,9 @@ DOCUMENTED = {2, 3, 4, 5, 6, 7, 8}
 NAMES_THE_FILE = {2, 3, 7}  # one of the inputs given to verdict()
 #: exit codes after which a command keeps what it finished (run-rig's log of a faulted run)
 KEEPS_PARTIAL = {8, 130}
+#: the longest error line that still counts as short: a path (~120 characters in a pytest temp folder), the
+#: key, and an unknown key's closest match and allowed keys (cut at 160 characters)
+MAX_LINE = 400
 #: seconds one example may take before it counts as a hang
 TIMEOUT_S = 15
 
@@ -304,7 +307,7 @@ def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:
     if len(errors) != 1:
         return f"exit {code} with {len(errors)} error lines: {res.stderr.strip()[-300:]}"
     line = errors[0]
-    if len(line) > 1000:  # an unknown key's message lists the allowed ones (up to ~600 characters)
+    if len(line) > MAX_LINE:
         return f"exit {code}, error line of {len(line)} characters"
     if code in NAMES_THE_FILE and not any(str(f) in line or f.name in line for f in files):
         return f"exit {code} without naming {[f.name for f in files]}: {line}"

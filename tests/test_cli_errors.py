@@ -247,7 +247,10 @@ def test_a_malformed_dask_address_is_a_usage_error(tmp_path: Path, paper_dir: Pa
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["-c", "simulate.yaml", "--set", "initial.knee_dg=1"], "--set initial.knee_dg: unknown key (expected one of"),
+        (
+            ["-c", "simulate.yaml", "--set", "initial.knee_dg=1"],
+            "--set initial.knee_dg: unknown key (did you mean 'knee_deg'? expected one of",
+        ),
         (["--model-set", "assumptions.supported_mas_kg=3"], "--model-set assumptions.supported_mas_kg: unknown key"),
         (["--set", "duration_s.x=3"], "--set duration_s.x: 'duration_s' is not a section"),
         (["-c", "simulate.yaml", "--set", "initial.velocities_deg_s=1"], "expected a list of numbers, got 1"),
@@ -297,3 +300,26 @@ def test_a_link_length_that_overflows_eq11_is_a_model_error_not_an_internal_one(
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and "links.shank_length_m" in lines[0]
     assert not (tmp_path / "m.yaml").exists()
+
+
+def test_an_unknown_key_names_its_closest_match_and_cuts_a_long_list_of_allowed_keys(
+    tmp_path: Path, paper_dir: Path
+) -> None:
+    # the design config has 26 top-level keys: the line stays short and still points at the right one
+    args = ["synthesize", "--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--objective", "viability"]
+    res = runner.invoke(
+        app,
+        [
+            *args,
+            "--config",
+            str(paper_dir / "design_mbc.yaml"),
+            "--set",
+            "duraton_s=1",
+            "--out",
+            str(tmp_path / "d.h5"),
+        ],
+    )
+    line = res.stderr.strip()
+    assert res.exit_code == 2 and "\n" not in line
+    assert line.startswith("error: --set duraton_s: unknown key (did you mean 'duration_s'? expected one of: cma, ")
+    assert line.endswith(" more)") and len(line) < 300
