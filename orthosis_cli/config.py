@@ -321,7 +321,8 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
             raise ConfigError(f"{where}: expected a finite number, got {value!r}")
         return float(value)
     if tp is int:
-        if isinstance(value, float) and value.is_integer():  # 2e3 is how people write 2000
+        # 2e3 is how people write 2000; a float past 2**53 is no exact integer (1e308 would become 309 digits)
+        if isinstance(value, float) and value.is_integer() and abs(value) <= 2.0**53:
             value = int(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {_show(value)}")

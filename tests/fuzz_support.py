@@ -30,8 +30,9 @@ PAPER = ROOT / "configs" / "paper"
 FACTOR = int(os.environ.get("ORTHOSIS_FUZZ", "1") or "1")
 #: every exit code errors.py documents, besides 0
 DOCUMENTED = {2, 3, 4, 5, 6, 7, 8}
-#: exit codes whose line must name the file that was mutated (bad config, damaged artefact, bad data)
-NAMES_THE_FILE = {2, 3, 7}  # one of the inputs given to verdict()
+#: exit codes whose line must name the file that was mutated (bad config, damaged artefact, a model with no
+#: answer, a synthesis that cannot run, bad data); a rig fault (8) is the device's, and names the run's output
+NAMES_THE_FILE = {2, 3, 5, 6, 7}  # one of the inputs given to verdict()
 #: exit codes after which a command keeps what it finished (run-rig's log of a faulted run)
 KEEPS_PARTIAL = {8, 130}
 #: the longest error line that still counts as short: a path (~120 characters in a pytest temp folder), the

@@ -70,6 +70,9 @@ def test_an_integral_float_is_accepted_for_an_integer_field() -> None:
     assert cfg.grid.knee_points == 13
     with pytest.raises(ConfigError, match=r"expected an integer, got 13\.5"):
         from_mapping(ViabilityConfig, apply_overrides({}, ["grid.knee_points=13.5"], "--set"), "--set")
+    # past 2**53 a float is no exact integer: 1e308 is refused as it reads, not turned into 309 digits
+    with pytest.raises(ConfigError, match=r"grid.knee_points: expected an integer, got 1e\+308$"):
+        from_mapping(ViabilityConfig, apply_overrides({}, ["grid.knee_points=1e308"], "--set"), "--set")
 
 
 @pytest.mark.parametrize("text", ["nan", ".nan", "NaN", "inf", "-inf"])
