@@ -573,14 +573,14 @@ def _schema_number(path: Path, version: Any) -> int:
     # a hand-edited header can hold anything ('1e3', '', a list, 1.5, True): each is damage, not a crash
     if hasattr(version, "item") and getattr(version, "shape", None) == ():
         version = version.item()
-    if isinstance(version, float) and version.is_integer():
+    if isinstance(version, float) and version.is_integer() and abs(version) <= 2.0**53:
         version = int(version)
     if isinstance(version, bool) or not isinstance(version, int):
         raise ArtefactError(
             f"{path}: schema_version: expected a whole number (this tool writes {SCHEMA_VERSION}), got {version!r:.40}"
         )
     if version < 1:
-        raise ArtefactError(f"{path}: schema_version: expected a whole number >= 1, got {version}")
+        raise ArtefactError(f"{path}: schema_version: expected a whole number >= 1, got {version:.3g}")
     return version
 
 

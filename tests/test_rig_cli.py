@@ -6,10 +6,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import h5py
+import pytest
 from typer.testing import CliRunner
 
 from orthosis_cli.cli.app import app
 from orthosis_cli.config import load
+from orthosis_cli.errors import ConfigError
 from orthosis_cli.rig.config import RigConfig, Truth
 
 runner = CliRunner()
@@ -115,3 +117,24 @@ def test_a_fault_latched_before_the_run_and_reset_at_bring_up_is_not_the_runs_fa
     enable = {"kind": "command", "name": "enable", "detail": "", "t_s": 0.21, "tick": 105}
     at_once = [*latched[:2], enable, state("fault", "torque", 0.212), state("safe-off", "torque", 0.214)]
     assert [f["faults"] for f in faults_seen(at_once)] == [["torque"]]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        # a truth model with no plant is refused when the truth loads, naming the file, not when the run starts
+        (("phi3_kg_m: 2.5714", "phi3_kg_m: -1.0e+308"), "model: inertial: the mass matrix at upright is not positive"),
+        (("right_phi_scale: 1.0", "right_phi_scale: 1.0e+308"), "legs.right_phi_scale: must be at most 1000"),
+    ],
+)
+def test_a_truth_with_no_physical_right_leg_or_plant_is_refused_naming_the_file_and_key(
+    tmp_path: Path, edit: tuple[str, str], message: str
+) -> None:
+    from orthosis_cli.rig.config import load_rig_configs
+
+    text = (ROOT / "configs" / "rig" / "truth.yaml").read_text()
+    assert edit[0] in text
+    truth = tmp_path / "truth.yaml"
+    truth.write_text(text.replace(*edit, 1))
+    with pytest.raises(ConfigError, match=f"{truth}: {message}"):
+        load_rig_configs(None, truth, [], None)

@@ -22,7 +22,9 @@ def _with_version(src: Path, dst: Path, value: str) -> Path:
     return dst
 
 
-@pytest.mark.parametrize("value", ["'1e3'", "''", "[1, 2]", "1.5", "true", "0", "-3", "{a: 1}", "1e3", ".nan"])
+@pytest.mark.parametrize(
+    "value", ["'1e3'", "''", "[1, 2]", "1.5", "true", "0", "-3", "{a: 1}", "1e3", ".nan", "-1.0e+308"]
+)
 def test_a_bad_schema_version_in_a_model_is_exit_3_naming_the_file_and_key(
     paper_dir: Path, tmp_path: Path, value: str
 ) -> None:
@@ -31,6 +33,7 @@ def test_a_bad_schema_version_in_a_model_is_exit_3_naming_the_file_and_key(
     assert res.exit_code == 3, res.output
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and str(model) in err[0] and "schema_version" in err[0], res.stderr
+    assert len(err[0]) < 300  # -1e308 is shown as it reads, not as its 309 digits
 
 
 def test_a_whole_float_schema_version_is_read_as_that_version(paper_dir: Path, tmp_path: Path) -> None:

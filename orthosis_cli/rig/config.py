@@ -175,6 +175,10 @@ class LegsTruth:
     def __post_init__(self) -> None:
         positive(self.right_phi_scale, "right_phi_scale")
         non_negative(self.right_friction_scale, "right_friction_scale")
+        # factors on the left leg's parameters: beyond these the right leg is no leg, and 1e308 x a
+        # parameter is no number (it used to surface mid-run as a non-finite model parameter)
+        for key in ("right_phi_scale", "right_friction_scale"):
+            require(getattr(self, key) <= 1e3, key, f"must be at most 1000 (a factor), got {getattr(self, key):g}")
         require(
             self.coupling in ("rigid", "independent"),
             "coupling",
@@ -208,6 +212,18 @@ class Truth:
     motor: MotorTruth = field(default_factory=MotorTruth)
     fixture: FixtureTruth = field(default_factory=FixtureTruth)
     feet: Literal["clamped", "free"] = "clamped"
+
+    def __post_init__(self) -> None:
+        if self.model is not None:
+            from orthosis_cli.errors import ModelError
+            from orthosis_cli.model import Model
+
+            # the device's own plant is built only when a run starts: a model with no plant (a mass matrix
+            # that is not positive definite) is refused here, naming the file, not mid-run
+            try:
+                Model(self.model)
+            except ModelError as exc:
+                raise FieldError("model", str(exc)) from None
 
     def effective(self) -> Truth:
         """The truth with ``ideal`` applied: every non-ideality switched off."""

@@ -84,8 +84,9 @@ def mean_params(a: ModelParams, b: ModelParams) -> ModelParams:
     a, b : ModelParams
         The two legs' parameters (the same links, foot and assumptions).
     """
-    inertial = Inertial(*((x + y) / 2 for x, y in zip(a.inertial.as_tuple(), b.inertial.as_tuple(), strict=True)))
-    fr = type(a.friction)(*((x + y) / 2 for x, y in zip(a.friction.as_tuple(), b.friction.as_tuple(), strict=True)))
+    # x/2 + y/2: the mean of two finite parameters is finite, even at 1e308
+    inertial = Inertial(*(x / 2 + y / 2 for x, y in zip(a.inertial.as_tuple(), b.inertial.as_tuple(), strict=True)))
+    fr = type(a.friction)(*(x / 2 + y / 2 for x, y in zip(a.friction.as_tuple(), b.friction.as_tuple(), strict=True)))
     return replace(a, inertial=inertial, friction=fr)
 
 
