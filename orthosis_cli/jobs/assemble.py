@@ -8,6 +8,7 @@ from pathlib import Path
 
 from orthosis_cli import artefacts
 from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.errors import ModelError
 from orthosis_cli.identify.assemble import assemble
 from orthosis_cli.identify.params import AnkleParams, AssembleConfig, ShankParams, ThighTorsoParams, read_params
 from orthosis_cli.jobs import JobResult
@@ -51,7 +52,12 @@ def run(
         read_params(ThighTorsoParams, thigh_torso),
         read_params(AnkleParams, ankle),
     )
-    model = assemble(sh, tt, an, cfg)
+    try:
+        model = assemble(sh, tt, an, cfg)
+    except ModelError as exc:
+        # the parts are each valid; together they make no plant: name the files that go together
+        parts = ", ".join(str(p) for p in (shank, thigh_torso, ankle, config) if p is not None)
+        raise ModelError(f"{parts}: the assembled model: {exc}") from None
     prov = artefacts.Provenance.for_inputs(artefacts.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg))
     save_model(model, out, prov, overwrite)
     phi = model.phi_full.tolist()

@@ -290,7 +290,7 @@ def read_task_meta(path: Path) -> tuple[list[Task], tuple[Array, Array, Array] |
             if "map_layout" in fh:
                 ml = fh["map_layout"]
                 layout = (ml["knee_deg"][()], ml["hip_deg"][()], ml["balanced"][()])
-        except (KeyError, TypeError, ValueError, AttributeError, UnicodeDecodeError) as exc:
+        except (KeyError, TypeError, ValueError, AttributeError, UnicodeDecodeError, OverflowError) as exc:
             # a task table of unequal columns, numbers where names belong, text that is not UTF-8
             detail = str(exc).strip("\"'")[:80]
             raise ArtefactError(f"{path}: damaged robustness artefact (its /tasks table: {detail})") from None
