@@ -726,7 +726,8 @@ def describe(path: str | Path) -> dict[str, Any]:
 
             fh.visititems(visit)
         if "inputs" in attrs and isinstance(attrs["inputs"], str):
-            attrs["inputs"] = json.loads(attrs["inputs"])
+            with contextlib.suppress(ValueError):  # an edited header: info shows the text as it is
+                attrs["inputs"] = json.loads(attrs["inputs"])
         seal = {"sealed": "verified (sha256)", "open": "open (being written, unverified)", "none": "none"}
         return {
             "path": str(p),

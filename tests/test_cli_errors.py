@@ -299,7 +299,8 @@ def test_a_link_length_that_overflows_eq11_is_a_model_error_not_an_internal_one(
     assert res.exit_code == 5, res.output
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and "links.shank_length_m" in lines[0]
-    assert lines[0].startswith(f"error: {paper / 'shank.yaml'}, ") and "assemble.yaml: the assembled model: " in lines[0]
+    assert lines[0].startswith(f"error: {paper / 'shank.yaml'}, ")
+    assert "assemble.yaml: the assembled model: " in lines[0]
     assert not (tmp_path / "m.yaml").exists()
 
 

@@ -125,3 +125,16 @@ def test_an_interrupted_map_is_sealed_open_while_resumed_and_sealed_when_done(tm
     assert seen[-1] == "open"  # chunks are being appended: a kill now leaves it unverified, never stale-sealed
     assert artefacts.seal_state(out) == "sealed"
     assert not os.path.exists(out.with_name("map.partial.h5"))
+
+
+@pytest.mark.parametrize("value", [1e308, "[{", '[{"path": 3}]'])
+def test_info_shows_an_edited_inputs_header_as_it_is(trajectory: Path, tmp_path: Path, value: object) -> None:
+    # found by make fuzz: a float where the input records belong was iterated (exit 70)
+    edited = tmp_path / "edited.h5"
+    shutil.copy(trajectory, edited)
+    with h5py.File(edited, "a") as fh:
+        fh.attrs["inputs"] = value
+    artefacts.seal(edited)  # sealed as a writer that got its header wrong would have sealed it
+    res = runner.invoke(app, ["info", str(edited)])
+    assert res.exit_code == 0, res.output
+    assert "  inputs:          " in res.stdout

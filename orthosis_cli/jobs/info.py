@@ -67,8 +67,15 @@ def run(file: Path) -> JobResult:
     for key in ("created", "tool_version"):
         if key in prov:
             lines.append(f"  {key + ':':<16} {prov[key]}")
-    for rec in prov.get("inputs", []) or []:
-        lines.append(f"  {'input:':<16} {rec['path']}  sha256:{rec['sha256'][:16]}")
+    inputs = prov.get("inputs", []) or []
+    records = isinstance(inputs, list) and all(
+        isinstance(r, dict) and isinstance(r.get("path"), str) and isinstance(r.get("sha256"), str) for r in inputs
+    )
+    if records:
+        for rec in inputs:
+            lines.append(f"  {'input:':<16} {rec['path']}  sha256:{rec['sha256'][:16]}")
+    else:  # a header edited by hand: shown as it is, not as input records
+        lines.append(f"  {'inputs:':<16} {show(inputs)}")
     skip = ("kind", "schema_version", "created", "tool_version", "inputs", "config", "provenance")
     lines += [f"  {key + ':':<16} {show(attrs[key])}" for key in attrs if key not in skip]
     lines.append("  contents:")
