@@ -325,3 +325,26 @@ def test_an_unknown_key_names_its_closest_match_and_cuts_a_long_list_of_allowed_
     assert res.exit_code == 2 and "\n" not in line
     assert line.startswith("error: --set duraton_s: unknown key (did you mean 'duration_s'? expected one of: cma, ")
     assert line.endswith(" more)") and len(line) < 300
+
+
+def test_a_criterion_2_spread_with_no_physical_draws_names_the_config_and_key(tmp_path: Path, paper_dir: Path) -> None:
+    # found by make fuzz: the line named the spread but not the file it came from
+    args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+    cfg = paper_dir / "robustness.yaml"
+    res = runner.invoke(
+        app,
+        [
+            *args,
+            "--config",
+            str(cfg),
+            "--set",
+            "criteria.identified.relative_std=50000",
+            "--out",
+            str(tmp_path / "r.h5"),
+        ],
+    )
+    assert res.exit_code == 2, res.output
+    assert res.stderr.strip() == (
+        f"error: relative standard error 50000 (criteria.identified.relative_std of {cfg}): fewer than 1 in 50 draws "
+        "is a physical plant (friction >= 0, M > 0); the uncertainty is too wide"
+    )

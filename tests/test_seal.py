@@ -91,15 +91,24 @@ def test_an_edited_artefact_is_refused_unless_the_seal_is_ignored(
     assert code == 0, err
 
 
-def test_a_file_of_an_earlier_version_without_a_seal_is_read(tmp_path: Path) -> None:
-    old = ROOT / "datasets" / "ankle_load.h5"  # shipped before artefacts were sealed
+def test_a_file_of_an_earlier_version_without_a_seal_is_read(trajectory: Path, tmp_path: Path) -> None:
+    old = tmp_path / "old.h5"  # the same contents in a file without the user block, as earlier versions wrote
+    with h5py.File(trajectory, "r") as src, h5py.File(old, "w") as dst:
+        for k, v in src.attrs.items():
+            dst.attrs[k] = v
+        for name in src:
+            src.copy(src[name], dst, name=name)
     assert artefacts.seal_state(old) == "none"
     assert _info(old)[0] == 0
     # and sealing leaves such a file alone (no user block to hold a seal)
-    copy = tmp_path / "ankle_load.h5"
-    shutil.copy(old, copy)
-    artefacts.seal(copy)
-    assert copy.read_bytes() == old.read_bytes()
+    raw = old.read_bytes()
+    artefacts.seal(old)
+    assert old.read_bytes() == raw
+
+
+def test_the_shipped_datasets_are_sealed() -> None:
+    for name in ("ankle_load.h5", "shank_release.h5", "thigh_torso_excitation.h5"):
+        assert artefacts.seal_state(ROOT / "datasets" / name) == "sealed", name
 
 
 def test_an_interrupted_map_is_sealed_open_while_resumed_and_sealed_when_done(tmp_path: Path) -> None:

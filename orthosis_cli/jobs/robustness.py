@@ -144,6 +144,16 @@ def run(
     spec = read_spec(controller)
     ctl = make_controller(spec, m)
     unc = identified_uncertainty(m, *given) if given else None
+    if unc is None:
+        # criterion 2 from the model: an error about its draws names the file and key it came from
+        rel = cfg.criteria.identified.relative_std
+        unc = rb.relative_uncertainty(m, rel)
+        where = (
+            f"relative standard error {rel:g} (criteria.identified.relative_std of {config or 'the built-in config'})"
+            if unc.source.startswith("relative")
+            else f"the standard errors of {model}"
+        )
+        unc = replace(unc, source=where)
     tasks = rb.build_tasks(m, cfg, seed, unc)
     X0 = rb.task_cells(m, cfg)
     rows = rb.Rows.of(tasks, X0)

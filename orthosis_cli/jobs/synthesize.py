@@ -20,7 +20,7 @@ from orthosis_cli.control.synthesis import resolve_outputs, write_result
 from orthosis_cli.design.artefact import write_design
 from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.design.viability import DesignConfig, design
-from orthosis_cli.errors import ConfigError
+from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.jobs import JobResult, Notify, quiet, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
@@ -130,7 +130,13 @@ def run(
     out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
     m = load_model(model)
     with make_executor(workers, dask) as ex:
-        res = synthesize(m, kind, cfg, seed=seed, executor=ex, progress=progress)
+        try:
+            res = synthesize(m, kind, cfg, seed=seed, executor=ex, progress=progress)
+        except SynthesisError as exc:
+            # no start could be chosen under this config's rules: the line names the config with its keys
+            if config is None or str(config) in str(exc) or str(exc).startswith("--"):  # an option's, not the file's
+                raise
+            raise SynthesisError(f"{config}: {exc}") from None
     write_result(res, out_p, yaml_p, [model, config], overwrite)
     t = res.chosen.terms
     notes = [
