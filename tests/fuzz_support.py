@@ -140,7 +140,9 @@ def mutated_yaml(draw: st.DrawFn, base: dict[str, Any]) -> tuple[str, list[str]]
         elif op == "swap":
             parent[key] = _swap_type(parent[key])
         elif op == "special":
-            parent[key] = draw(st.sampled_from(SPECIALS))
+            # a copy: a list or mapping from SPECIALS edited by a later mutation must not change SPECIALS
+            # (hypothesis then sees the strategy draw differently on a replay: FlakyStrategyDefinition)
+            parent[key] = copy.deepcopy(draw(st.sampled_from(SPECIALS)))
         else:
             v = parent[key]
             if isinstance(v, (int, float)) and not isinstance(v, bool):

@@ -351,7 +351,13 @@ def merge(shards: Sequence[Path], out: Path, plot: Path | None = None, overwrite
 
     parts = [store.read_shard(Path(p)) for p in shards]
     attrs, raw = store.combine_shards(parts)
-    cfg = from_mapping(rb.RobustnessConfig, parse_yaml(str(attrs.get("config", ""))) or {}, str(shards[0]))
+    try:
+        recorded = parse_yaml(str(attrs.get("config", ""))) or {}
+    except ConfigError:
+        recorded = None
+    if not isinstance(recorded, dict):
+        raise ArtefactError(f"{shards[0]}: damaged robustness shard (its config attribute is not a YAML mapping)")
+    cfg = from_mapping(rb.RobustnessConfig, recorded, str(shards[0]))
     tasks, layout = store.read_task_meta(parts[0].path)
     index = np.arange(raw.shape[0])
     done = np.ones(int(attrs["n_chunks"]), dtype=bool)
