@@ -155,6 +155,11 @@ def _prepare(data: ShankData, ankle: AnkleParams, cfg: ShankIdentConfig) -> dict
         th, thd, thdd = sp.derivatives(t)
         # the natural spline's end conditions (f'' = 0) bias both ends of each segment
         keep = (t >= t[0] + cfg.edge_trim_s) & (t <= t[-1] - cfg.edge_trim_s)
+        if int(keep.sum()) < cfg.min_samples:
+            raise DataError(
+                f"{data.source}: trial {tr.name} has {int(keep.sum())} samples left after trimming edge_trim_s = "
+                f"{cfg.edge_trim_s} s at each end; at least {cfg.min_samples} are needed"
+            )
         cols["t"].append(t[keep])
         cols["trial"].append(np.full(int(keep.sum()), k))
         cols["q1"].append(math.pi / 2 + th[keep] - theta_star)

@@ -489,7 +489,12 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                 what = ident.mismatch(found)
                 if what is not None:
                     raise ConfigError(f"{sp}: shard of a different map (its {what} differs from {paths[0]})")
-            k, n = parse_shard(str(fh.attrs.get("shard")))
+            try:
+                k, n = parse_shard(str(fh.attrs.get("shard")))
+            except ConfigError:
+                raise ArtefactError(
+                    f"{sp}: damaged viability shard (its shard attribute {fh.attrs.get('shard')!r:.40} is not K/N)"
+                ) from None
             if n_shards is None:
                 n_shards = n
             elif n != n_shards:
