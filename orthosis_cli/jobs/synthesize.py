@@ -132,11 +132,12 @@ def run(
     with make_executor(workers, dask) as ex:
         try:
             res = synthesize(m, kind, cfg, seed=seed, executor=ex, progress=progress)
-        except SynthesisError as exc:
-            # no start could be chosen under this config's rules: the line names the config with its keys
+        except (SynthesisError, ConfigError) as exc:
+            # no start could be chosen under this config's rules, or its screen has a start with no balance:
+            # the line names the config with its keys
             if config is None or str(config) in str(exc) or str(exc).startswith("--"):  # an option's, not the file's
                 raise
-            raise SynthesisError(f"{config}: {exc}") from None
+            raise type(exc)(f"{config}: {exc}") from None
     write_result(res, out_p, yaml_p, [model, config], overwrite)
     t = res.chosen.terms
     notes = [
