@@ -205,3 +205,12 @@ def test_a_lowered_work_limit_refuses_only_the_designs_that_exceed_it(paper_dir:
     args += ["--type", "mbc", "--config", str(paper_dir / "synthesize_mbc.yaml"), "--set", "starts=1"]
     res = subprocess.run([*args, "--out", str(tmp_path / "s.h5")], env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
+
+
+def test_a_shank_threshold_search_finer_than_the_sensor_is_refused_naming_the_key(tmp_path: Path) -> None:
+    # found by make fuzz: search_points x 1e3 ran 201000 least-squares fits (minutes)
+    from orthosis_cli.identify.shank import ShankIdentConfig
+
+    with pytest.raises(FieldError, match=r"must be in 3\.\.10001, got 201000"):
+        ShankIdentConfig(search_points=201000)
+    assert ShankIdentConfig(search_points=10001).search_points == 10001

@@ -82,7 +82,9 @@ class ShankIdentConfig:
         non_negative(self.edge_trim_s, "edge_trim_s")
         lo, hi = self.search_quantiles
         require(0.0 <= lo < hi <= 1.0, "search_quantiles", f"expected 0 <= low < high <= 1, got {[lo, hi]}")
-        require(self.search_points >= 3, "search_points", "at least 3")
+        # each point is one least-squares fit; past 10001 the grid is finer than the angle sensor's resolution
+        # (2 pi / 2**14 = 3.8e-4 rad over a search range of about 1 rad) and only costs time
+        require(3 <= self.search_points <= 10001, "search_points", f"must be in 3..10001, got {self.search_points}")
         positive(self.max_angle_span_rad, "max_angle_span_rad")
         require(self.min_samples >= 5, "min_samples", "at least 5")
         positive(self.max_condition, "max_condition")
