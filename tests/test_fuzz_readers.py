@@ -217,13 +217,63 @@ YAML_READERS: dict[str, tuple[Path, dict[str, object], Build, int]] = {
         _identify_cmd("identify-shank", DATA / "shank_release.h5", ["--ankle", str(PAPER / "ankle.yaml")]),
         8,
     ),
+    "identify shank_lab_csv.yaml (identify-shank)": (
+        IDENT / "shank_lab_csv.yaml",
+        {},
+        _identify_cmd("identify-shank", DATA / "shank_release_lab.csv", ["--ankle", str(PAPER / "ankle.yaml")]),
+        5,
+    ),
+    "controller mbc_third.yaml (simulate)": (PAPER / "mbc_third.yaml", {}, _controller_cmd, 5),
+    "controller lqr_integral.yaml (simulate)": (PAPER / "lqr_integral.yaml", {}, _controller_cmd, 5),
+    "controller mbc_linearized.yaml (simulate)": (PAPER / "mbc_linearized.yaml", {}, _controller_cmd, 5),
+    "controller passive.yaml (simulate)": (PAPER / "passive.yaml", {}, _controller_cmd, 5),
+    "controller mbc_appendix2.yaml (simulate)": (PAPER / "mbc_appendix2.yaml", {}, _controller_cmd, 5),
+    "analyze.yaml (analyze)": (
+        PAPER / "analyze.yaml",
+        {},
+        lambda f, d, out: [
+            "analyze",
+            "--model",
+            str(PAPER / "model.yaml"),
+            "--controller",
+            str(PAPER / "mbc.yaml"),
+            "--config",
+            str(f),
+        ],
+        10,
+    ),
+    "recover_mbc.yaml (recover-gains)": (
+        PAPER / "recover_mbc.yaml",
+        {},
+        lambda f, d, out: [
+            "recover-gains",
+            "--model",
+            str(PAPER / "model.yaml"),
+            "--config",
+            str(f),
+            "--out",
+            str(out),
+        ],
+        10,
+    ),
+    "soak.yaml (run-rig)": (
+        RIG / "soak.yaml",
+        {"experiments__crouch_to_stand__duration_s": 0.05, "trace": "none"},
+        lambda f, d, out: _rig_cmd(f, RIG / "truth.yaml", out),
+        5,
+    ),
 }
+
+#: readers whose command writes no output file (analyze prints), or a YAML one
+NO_OUTPUT = {"analyze.yaml (analyze)"}
+YAML_OUTPUT = {"recover_mbc.yaml (recover-gains)"}
 
 
 #: further inputs an error may rightly name (an identification's data, when the fit it allows is unphysical)
 INPUTS = {
     "identify ankle.yaml (identify-ankle)": [DATA / "ankle_load.h5"],
     "identify shank.yaml (identify-shank)": [DATA / "shank_release.h5"],
+    "identify shank_lab_csv.yaml (identify-shank)": [DATA / "shank_release_lab.csv"],
 }
 
 
@@ -240,8 +290,8 @@ def test_a_mutated_yaml_file_ends_in_a_clean_exit(reader: str, tmp_path_factory:
         d = Path(tempfile.mkdtemp(dir=scratch))
         f = d / src.name
         f.write_text(text)
-        out = d / "out.h5"
-        _run(reader, build(f, scratch, out), [f, *INPUTS.get(reader, [])], out)
+        out = d / ("out.yaml" if reader in YAML_OUTPUT else "out.h5")
+        _run(reader, build(f, scratch, out), [f, *INPUTS.get(reader, [])], None if reader in NO_OUTPUT else out)
         shutil.rmtree(d)
 
     one()
@@ -264,6 +314,60 @@ def test_a_mutated_synthesis_config_ends_in_a_clean_exit(tmp_path_factory: pytes
         shutil.rmtree(d)
 
     one()
+
+
+@pytest.mark.slow  # about 3 s an example (a tiny CMA-ES design): 3 examples under make test
+@pytest.mark.parametrize("name", ["design_mbc.yaml", "design_lqr.yaml"])
+def test_a_mutated_design_config_ends_in_a_clean_exit(name: str, tmp_path_factory: pytest.TempPathFactory) -> None:
+    changes = {k.replace(".", "__"): _value(v) for k, v in (kv.split("=", 1) for kv in TINY_DESIGN)}
+    base = load_base(PAPER / name, **changes)
+    start = base.get("start", {})
+    for key in ("controller", "synthesis"):  # paths beside the shipped config: absolute in the fuzz's folder
+        if isinstance(start.get(key), str):
+            start[key] = str(PAPER / start[key])
+    scratch = tmp_path_factory.mktemp("fuzz")
+    kind = "mbc" if "mbc" in name else "linear"
+
+    @fuzz(3)
+    @given(mutated_yaml(base))
+    def one(mutation: tuple[str, list[str]]) -> None:
+        d = Path(tempfile.mkdtemp(dir=scratch))
+        f = d / name
+        f.write_text(mutation[0])
+        out = d / "out.h5"
+        args = ["synthesize", "--model", str(PAPER / "model.yaml"), "--type", kind, "--objective", "viability"]
+        _run(f"{name} (synthesize --objective viability)", [*args, "--config", str(f), "--out", str(out)], [f], out)
+        shutil.rmtree(d)
+
+    one()
+
+
+@pytest.mark.slow  # about 1.7 s an example (a thigh-torso fit): 3 examples under make test
+def test_a_mutated_thigh_torso_identification_config_ends_in_a_clean_exit(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    base = load_base(IDENT / "thigh_torso.yaml")
+    scratch = tmp_path_factory.mktemp("fuzz")
+    data = DATA / "thigh_torso_excitation.h5"
+
+    @fuzz(3)
+    @given(mutated_yaml(base))
+    def one(mutation: tuple[str, list[str]]) -> None:
+        d = Path(tempfile.mkdtemp(dir=scratch))
+        f = d / "thigh_torso.yaml"
+        f.write_text(mutation[0])
+        out = d / "out.h5"
+        args = ["identify-thigh-torso", "--data", str(data), "--config", str(f), "--out", str(out)]
+        _run("identify thigh_torso.yaml (identify-thigh-torso)", args, [f, data], out)
+        shutil.rmtree(d)
+
+    one()
+
+
+def _value(text: str) -> object:
+    import yaml
+
+    return yaml.safe_load(text)
 
 
 def test_a_mutated_savable_config_is_valid_or_one_config_error(tmp_path_factory: pytest.TempPathFactory) -> None:
