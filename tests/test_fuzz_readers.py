@@ -714,36 +714,15 @@ def partial_map(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_a_damaged_partial_map_ends_in_a_clean_resume(
     partial_map: Path, tmp_path_factory: pytest.TempPathFactory
 ) -> None:
-    scratch = tmp_path_factory.mktemp("fuzz")
-    raw = partial_map.read_bytes()
-    names, attrs = _names(partial_map)
-    edits = st.one_of(
-        byte_damage(len(raw)).map(lambda m: ("bytes", m)),
-        h5_edit(names, attrs).map(lambda e: ("edits", e)),
+    # the damaged copy takes the partial file's name beside the output, where --resume looks for it
+    _fuzz_h5(
+        "viability partial file (viability --resume)",
+        partial_map,
+        lambda f, out: [*_viability_args(PARTIAL_SETS), "--out", str(out), "--resume"],
+        20,
+        tmp_path_factory.mktemp("fuzz"),
+        out_name="cut.h5",
     )
-
-    @fuzz(20)
-    @given(edits)
-    def one(mutation: tuple[str, object]) -> None:
-        d = Path(tempfile.mkdtemp(dir=scratch))
-        out = d / "cut.h5"
-        f = d / partial_map.name
-        how, what = mutation
-        with time_limit():
-            if how == "bytes":
-                f.write_bytes(damage(raw, what))  # type: ignore[arg-type]
-            else:
-                shutil.copy(partial_map, f)
-                apply_h5_edits(f, what)  # type: ignore[arg-type]
-        _run(
-            "viability partial file (viability --resume)",
-            [*_viability_args(PARTIAL_SETS), "--out", str(out), "--resume"],
-            [f],
-            out,
-        )
-        shutil.rmtree(d)
-
-    one()
 
 
 @pytest.fixture(scope="module")
