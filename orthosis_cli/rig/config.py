@@ -175,10 +175,18 @@ class LegsTruth:
     def __post_init__(self) -> None:
         positive(self.right_phi_scale, "right_phi_scale")
         non_negative(self.right_friction_scale, "right_friction_scale")
-        # factors on the left leg's parameters: beyond these the right leg is no leg, and 1e308 x a
-        # parameter is no number (it used to surface mid-run as a non-finite model parameter)
-        for key in ("right_phi_scale", "right_friction_scale"):
-            require(getattr(self, key) <= 1e3, key, f"must be at most 1000 (a factor), got {getattr(self, key):g}")
+        # factors on the left leg's parameters: beyond these the right leg is no leg, and 1e308 (or 5e-324)
+        # x a parameter is no number (it used to surface mid-run as a non-finite or zero model parameter)
+        require(
+            1e-3 <= self.right_phi_scale <= 1e3,
+            "right_phi_scale",
+            f"must be in 0.001..1000 (a factor), got {self.right_phi_scale:g}",
+        )
+        require(
+            self.right_friction_scale <= 1e3,
+            "right_friction_scale",
+            f"must be at most 1000 (a factor), got {self.right_friction_scale:g}",
+        )
         require(
             self.coupling in ("rigid", "independent"),
             "coupling",
