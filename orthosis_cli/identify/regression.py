@@ -116,8 +116,14 @@ def _weak_terms_hint(Y: Array, names: list[str], max_condition: float) -> str:
     weak = vt[ss < ss[0] / max_condition]
     if weak.size == 0:
         return ""
-    involved = np.flatnonzero(np.abs(weak).max(axis=0) > 0.3)
-    return f" (least determined: {', '.join(names[i] for i in involved)})" if involved.size else ""
+    # the largest shares first, at most four named: the line stays short when most terms are involved
+    share = np.abs(weak).max(axis=0)
+    involved = [int(i) for i in np.argsort(-share) if share[i] > 0.3]
+    if not involved:
+        return ""
+    shown = ", ".join(names[i] for i in involved[:4])
+    more = f" and {len(involved) - 4} more" if len(involved) > 4 else ""
+    return f" (least determined: {shown}{more})"
 
 
 def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_condition: float) -> Fit:
@@ -146,11 +152,12 @@ def least_squares(Y: Array, u: Array, *, names: list[str], source: str, max_cond
         raise DataError(f"{source}: {n} equations for {k} unknowns; more samples are needed")
     raw, scaled = condition_numbers(Y)
     if not scaled <= max_condition:
-        hint = _weak_terms_hint(Y, names, max_condition)
+        # the least determined terms when the SVD names them, else every term: one short line either way
+        hint = _weak_terms_hint(Y, names, max_condition) or f" (terms: {', '.join(names)})"
         raise DataError(
-            f"{source}: regressor too ill-conditioned to identify {', '.join(names)}: condition number "
+            f"{source}: regressor too ill-conditioned to identify its {k} terms: condition number "
             f"{scaled:.3g} (unit-norm columns) > max_condition = {max_condition:.3g}{hint}; "
-            "the data do not excite these terms"
+            "the data do not excite them"
         )
     # column scaling makes the solve well behaved whatever the units
     norms = np.linalg.norm(Y, axis=0)
