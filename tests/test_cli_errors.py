@@ -348,3 +348,17 @@ def test_a_criterion_2_spread_with_no_physical_draws_names_the_config_and_key(tm
         f"error: relative standard error 50000 (criteria.identified.relative_std of {cfg}): fewer than 1 in 50 draws "
         "is a physical plant (friction >= 0, M > 0); the uncertainty is too wide"
     )
+
+
+def test_a_start_with_no_balanced_ankle_names_the_model_and_the_config(tmp_path: Path, paper_dir: Path) -> None:
+    # found by make fuzz: the model's balanced_ankle_range_deg [-30, 0] leaves the crouch no ankle; exit 5 named no file
+    args = ["simulate", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+    cfg = paper_dir / "simulate.yaml"
+    res = runner.invoke(
+        app,
+        [*args, "--config", str(cfg), "--model-set", "assumptions.balanced_ankle_range_deg=[-30.0,0.0]",
+         "--out", str(tmp_path / "s.h5")],
+    )  # fmt: skip
+    assert res.exit_code == 5, res.output
+    line = res.stderr.strip()
+    assert line.startswith(f"error: {paper_dir / 'model.yaml'} with {cfg}: no balanced ankle angle within [-30, 0] deg")
