@@ -148,3 +148,16 @@ def test_csv_options_are_refused_for_an_hdf5_dataset(tmp_path: Path) -> None:
     res = _shank(DATA / "shank_release.h5", tmp_path / "x.h5", "--units", "t=ms")
     assert res.exit_code == 2
     assert "--units describe a CSV file; an HDF5 dataset is in SI units already" in res.stderr  # type: ignore[attr-defined]
+
+
+def test_a_missing_column_line_cuts_a_header_that_is_really_a_whole_row(tmp_path: Path) -> None:
+    # found by make fuzz: a header of 82 fields made a 468-character line
+    src = tmp_path / "wide.csv"
+    src.write_text("Trial;Time [ms];" + ";".join(f"col{i}" for i in range(80)) + "\n1;2\n")
+    root = Path(__file__).resolve().parent.parent
+    args = ["identify-shank", "--data", str(src), "--ankle", str(root / "configs" / "paper" / "ankle.yaml")]
+    args += ["--config", str(root / "configs" / "identify" / "shank_lab_csv.yaml"), "--out", str(tmp_path / "s.h5")]
+    res = CliRunner().invoke(app, args)
+    line = res.stderr.strip()
+    assert res.exit_code == 7 and "\n" not in line and len(line) - len(str(src)) < 300
+    assert line.endswith("... (82 fields)") and "missing column 'Angle [deg]'" in line
