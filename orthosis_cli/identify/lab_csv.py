@@ -191,11 +191,11 @@ def _pairs(option: str, text: str) -> dict[str, str]:
     return out
 
 
-
 def _shown(header: list[str], width: int = 120) -> str:
     # a header that is really a data row, or a whole line read with the wrong delimiter: one short line still
     text = ",".join(header)
     return text if len(text) <= width else text[: width - 3] + f"... ({len(header)} fields)"
+
 
 def read_csv(path: Path, experiment: str, layout: CsvLayout | None = None) -> dict[str, Array]:
     """Read an identify CSV into SI arrays keyed by the canonical column names (``t_s``, ``angle_rad``...).
