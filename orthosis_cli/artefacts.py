@@ -36,12 +36,12 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsInt, TypeGuard
 
 import yaml
 
 from orthosis_cli._version import __version__
-from orthosis_cli.config import parse_yaml, read_yaml
+from orthosis_cli.config import parse_yaml, read_yaml, whole
 from orthosis_cli.errors import (
     ArtefactError,
     ConfigError,
@@ -573,8 +573,7 @@ def _schema_number(path: Path, version: Any) -> int:
     # a hand-edited header can hold anything ('1e3', '', a list, 1.5, True): each is damage, not a crash
     if hasattr(version, "item") and getattr(version, "shape", None) == ():
         version = version.item()
-    if isinstance(version, float) and version.is_integer() and abs(version) <= 2.0**53:
-        version = int(version)
+    version = whole(version)
     if isinstance(version, bool) or not isinstance(version, int):
         raise ArtefactError(
             f"{path}: schema_version: expected a whole number (this tool writes {SCHEMA_VERSION}), got {version!r:.40}"
@@ -582,6 +581,23 @@ def _schema_number(path: Path, version: Any) -> int:
     if version < 1:
         raise ArtefactError(f"{path}: schema_version: expected a whole number >= 1, got {version:.3g}")
     return version
+
+
+def is_count(value: Any, least: int = 1) -> TypeGuard[SupportsInt]:
+    """Whether an attribute read back from an artefact is a whole count of at least ``least``.
+
+    NaN, inf, floats, text and booleans are not: each is a damaged or edited header.
+
+    Parameters
+    ----------
+    value : any
+        The attribute's value (numpy scalars included).
+    least : int
+        The smallest count accepted.
+    """
+    import numpy as np
+
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and int(value) >= least
 
 
 def _raised_in_h5py(exc: BaseException) -> bool:

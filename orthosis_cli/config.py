@@ -321,9 +321,7 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
             raise ConfigError(f"{where}: expected a finite number, got {value!r}")
         return float(value)
     if tp is int:
-        # 2e3 is how people write 2000; a float past 2**53 is no exact integer (1e308 would become 309 digits)
-        if isinstance(value, float) and value.is_integer() and abs(value) <= 2.0**53:
-            value = int(value)
+        value = whole(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {_show(value)}")
         return value
@@ -383,6 +381,21 @@ def unknown_key(key: str, names: Sequence[str], width: int = 160) -> str:
     rest = len(names) - len(shown)
     listed = ", ".join(shown) + (f" and {rest} more" if rest else "")
     return f"unknown key ({hint}expected one of: {listed})"
+
+
+def whole(value: Any) -> Any:
+    """A float that is a whole number as that integer (``2e3`` is how people write 2000); anything else as it is.
+
+    A float past 2**53 is no exact integer (1e308 would become 309 digits) and is left a float.
+
+    Parameters
+    ----------
+    value : any
+        A value read from YAML or an HDF5 attribute.
+    """
+    if isinstance(value, float) and value.is_integer() and abs(value) <= 2.0**53:
+        return int(value)
+    return value
 
 
 def _build(cls: type[T], data: Mapping[str, Any], where: str) -> T:

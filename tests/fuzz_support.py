@@ -294,14 +294,7 @@ def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:
             return None
         if not out.exists():
             return f"exit 0 but no {out}"
-        if out.suffix == ".h5":
-            try:
-                with h5py.File(out, "r") as fh:
-                    if "kind" not in fh.attrs:
-                        return f"exit 0 but {out} has no kind"
-            except OSError as exc:
-                return f"exit 0 but {out} is unreadable: {exc}"
-        return None
+        return _unreadable(out, "exit 0 but") if out.suffix == ".h5" else None
     if code not in DOCUMENTED:
         return f"exit {code}: {res.stderr.strip()[-300:]}"
     errors = [ln for ln in res.stderr.strip().splitlines() if ln.startswith("error:")]
@@ -317,12 +310,18 @@ def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:
     if out is not None and out.exists():
         if code not in KEEPS_PARTIAL:
             return f"exit {code} but {out} was written"
-        try:
-            with h5py.File(out, "r") as fh:
-                if "kind" not in fh.attrs:
-                    return f"exit {code} kept {out} without a kind"
-        except OSError as exc:
-            return f"exit {code} kept an unreadable {out}: {exc}"
+        return _unreadable(out, f"exit {code} kept")
+    return None
+
+
+def _unreadable(out: Path, what: str) -> str | None:
+    """Why ``out`` is no artefact (unreadable, or without a kind), after ``what``; None when it is one."""
+    try:
+        with h5py.File(out, "r") as fh:
+            if "kind" not in fh.attrs:
+                return f"{what} {out}, which has no kind"
+    except OSError as exc:
+        return f"{what} {out}, which is unreadable: {exc}"
     return None
 
 

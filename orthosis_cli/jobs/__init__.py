@@ -11,9 +11,12 @@ Dependencies run one way: ``cli -> jobs -> design, rig, identify, sim, control
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+
+from orthosis_cli.errors import OrthosisError
 
 #: a progress line for stderr
 Notify = Callable[[str], None]
@@ -27,6 +30,33 @@ def quiet(_: str) -> None:
     _ : str
         The progress line (ignored).
     """
+
+
+@contextlib.contextmanager
+def naming(where: str | None, *kinds: type[OrthosisError], already: Sequence[str] = ()) -> Iterator[None]:
+    """Prefix errors of ``kinds`` raised inside with ``where`` (the input files they are about).
+
+    An error found only after the inputs were combined (parts that make no plant, a start with no balance,
+    a config no start survives) names the files that go together.  A message that already names one of
+    ``already`` (default: ``where``), or an option's error (``--seed: ...``), passes unchanged, as does
+    everything when ``where`` is None.
+
+    Parameters
+    ----------
+    where : str, optional
+        The files, as the line should show them.
+    *kinds : type
+        The error kinds to prefix (their type and exit code are kept).
+    already : sequence of str
+        Names whose presence in a message means it names its file already.
+    """
+    try:
+        yield
+    except kinds as exc:
+        text = str(exc)
+        if where is None or text.startswith("--") or any(n in text for n in (already or [where])):
+            raise
+        raise type(exc)(f"{where}: {text}") from None
 
 
 #: key suffix -> unit, longest first: the units of plain-text summaries come from the keys' names

@@ -11,7 +11,7 @@ from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.errors import ModelError
 from orthosis_cli.identify.assemble import assemble
 from orthosis_cli.identify.params import AnkleParams, AssembleConfig, ShankParams, ThighTorsoParams, read_params
-from orthosis_cli.jobs import JobResult
+from orthosis_cli.jobs import JobResult, naming
 from orthosis_cli.model.io import PHI_NAMES, save_model
 
 
@@ -52,12 +52,10 @@ def run(
         read_params(ThighTorsoParams, thigh_torso),
         read_params(AnkleParams, ankle),
     )
-    try:
+    # the parts are each valid; together they may make no plant: name the files that go together
+    parts = ", ".join(str(p) for p in (shank, thigh_torso, ankle, config) if p is not None)
+    with naming(f"{parts}: the assembled model", ModelError):
         model = assemble(sh, tt, an, cfg)
-    except ModelError as exc:
-        # the parts are each valid; together they make no plant: name the files that go together
-        parts = ", ".join(str(p) for p in (shank, thigh_torso, ankle, config) if p is not None)
-        raise ModelError(f"{parts}: the assembled model: {exc}") from None
     prov = artefacts.Provenance.for_inputs(artefacts.MODEL_KIND, [shank, thigh_torso, ankle, config], dump_yaml(cfg))
     save_model(model, out, prov, overwrite)
     phi = model.phi_full.tolist()

@@ -22,7 +22,7 @@ from orthosis_cli.control.linearize import linear_plant, mbc_affine
 from orthosis_cli.control.objective import ObjectiveConfig, objective
 from orthosis_cli.control.recovery import family_in_box, inverse_lqr, lqr_within_rounding, recover_mbc_gains
 from orthosis_cli.errors import ModelError, SynthesisError
-from orthosis_cli.jobs import JobResult
+from orthosis_cli.jobs import JobResult, naming
 from orthosis_cli.model.io import load_model
 
 
@@ -192,13 +192,13 @@ def run(
 def _finite(config: Path | None) -> Iterator[None]:
     # gains or eigenvalues far from any loop (1e7 N m/rad) overflow the linear algebra, or leave no gains to
     # find: errors of the file they came from, not internal ones
-    where = config or "the built-in recover config"
+    where = str(config or "the built-in recover config")
     try:
-        yield
+        # no gains found near the printed ones: the config's numbers are why
+        with naming(where, SynthesisError):
+            yield
     except np.linalg.LinAlgError as exc:
         raise ModelError(f"{where}: the gains and eigenvalues given have no finite answer ({exc})") from None
-    except SynthesisError as exc:  # no gains found near the printed ones: the config's numbers are why
-        raise SynthesisError(f"{where}: {exc}") from None
 
 
 def _json(out: Path, name: str) -> Any:

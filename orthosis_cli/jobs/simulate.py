@@ -10,7 +10,7 @@ from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, read_spec, spec_to_mapping
 from orthosis_cli.errors import ConfigError, ModelError
-from orthosis_cli.jobs import JobResult, value_text
+from orthosis_cli.jobs import JobResult, naming, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.plots.sim import trajectory_figure
 from orthosis_cli.sim.simulate import SimulateConfig, simulate, write_trajectory
@@ -57,13 +57,9 @@ def run(
     spec = read_spec(controller)
     if compare and spec.type != "mbc":
         raise ConfigError(f"{controller}: --compare needs an mbc controller, got type {spec.type!r}")
-    try:
+    # the model and the start together may have no answer (no balanced ankle in the model's range): name both
+    with naming(f"{model} with {config or 'the built-in simulate config'}", ModelError, already=[str(model)]):
         traj = simulate(m, make_controller(spec, m), cfg)
-    except ModelError as exc:
-        # the model and the start together have no answer (no balanced ankle in the model's range): name both
-        if str(model) in str(exc):
-            raise
-        raise ModelError(f"{model} with {config or 'the built-in simulate config'}: {exc}") from None
     prov = artefacts.Provenance.for_inputs(
         artefacts.TRAJECTORY_KIND,
         [model, controller, config],

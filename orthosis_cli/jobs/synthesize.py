@@ -21,7 +21,7 @@ from orthosis_cli.design.artefact import write_design
 from orthosis_cli.design.synthesis import SynthesisConfig, synthesize
 from orthosis_cli.design.viability import DesignConfig, design
 from orthosis_cli.errors import ConfigError, SynthesisError
-from orthosis_cli.jobs import JobResult, Notify, quiet, value_text
+from orthosis_cli.jobs import JobResult, Notify, naming, quiet, value_text
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
 from orthosis_cli.sim.screen import describe_counts
@@ -129,15 +129,11 @@ def run(
     cfg = load(SynthesisConfig, config, sets)
     out_p, yaml_p = resolve_outputs(out, yaml_out, overwrite)
     m = load_model(model)
-    with make_executor(workers, dask) as ex:
-        try:
-            res = synthesize(m, kind, cfg, seed=seed, executor=ex, progress=progress)
-        except (SynthesisError, ConfigError) as exc:
-            # no start could be chosen under this config's rules, or its screen has a start with no balance:
-            # the line names the config with its keys
-            if config is None or str(config) in str(exc) or str(exc).startswith("--"):  # an option's, not the file's
-                raise
-            raise type(exc)(f"{config}: {exc}") from None
+    # no start could be chosen under this config's rules, or its screen has a start with no balance:
+    # the line names the config with its keys
+    named = naming(str(config) if config is not None else None, SynthesisError, ConfigError)
+    with make_executor(workers, dask) as ex, named:
+        res = synthesize(m, kind, cfg, seed=seed, executor=ex, progress=progress)
     write_result(res, out_p, yaml_p, [model, config], overwrite)
     t = res.chosen.terms
     notes = [

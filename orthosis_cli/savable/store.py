@@ -304,7 +304,7 @@ def _check_layout(m: SavableMap, path: Path) -> None:
     counts = {}
     for key in ("n_chunks", "chunk_cells"):
         v = m.attrs.get(key)
-        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or int(v) < 1:
+        if not artefacts.is_count(v):
             raise bad(f"its {key} attribute {v!r:.40} is not a count")
         counts[key] = int(v)
     try:

@@ -175,7 +175,7 @@ def _check_shard(s: Shard) -> None:
     counts = {}
     for key, least in (("n_rows", 1), ("n_chunks", 1), ("n_cells", 0), ("n_map_tasks", 0)):
         v = s.attrs.get(key)
-        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or int(v) < least:
+        if not artefacts.is_count(v, least):
             raise bad(f"its {key} attribute {v!r:.40} is not a count")
         counts[key] = int(v)
     idx, raw, done = (np.asarray(a) for a in (s.index, s.raw, s.chunk_done))

@@ -109,7 +109,7 @@ class RunIdentity:
         """
         try:
             n_chunks = attrs["n_chunks"]
-            if not isinstance(n_chunks, (int, np.integer)) or isinstance(n_chunks, bool) or int(n_chunks) < 1:
+            if not artefacts.is_count(n_chunks):
                 raise ArtefactError(f"{path}: damaged viability file (n_chunks {n_chunks!r:.40} is not a count)")
             return cls(
                 grid_sha256=str(attrs["grid_sha256"]),
@@ -465,6 +465,7 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
     ident: RunIdentity | None = None
     meta: dict[str, Any] = {}
     config_text = ""
+    parts: list[_ShardCells] = []
     owner: dict[int, Path] = {}
     n_shards = None
     for sp in paths:
@@ -482,7 +483,7 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                         f"{sp}: damaged viability shard (its config attribute is not UTF-8 text)"
                     ) from None
                 cells = fh.attrs.get("chunk_cells")
-                if not isinstance(cells, (int, np.integer)) or int(cells) < 1:
+                if not artefacts.is_count(cells):
                     raise ArtefactError(f"{sp}: damaged viability shard (chunk_cells {cells!r:.40} is not a count)")
                 meta = {"chunk_cells": int(cells)}
             else:
@@ -505,6 +506,9 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
                 if int(c) in owner:
                     raise ConfigError(f"{sp}: overlaps {owner[int(c)]} (chunk {int(c)} given twice)")
                 owner[int(c)] = sp
+            # each shard is read whole, once, before anything is written: a failing write (a full disk) is then
+            # reported against the output and never as damage to a shard open at the time
+            parts.append(_read_shard_cells(fh, meta["chunk_cells"], layout=not parts))
     assert ident is not None
     missing = sorted(set(range(ident.n_chunks)) - set(owner))
     if missing:
@@ -518,11 +522,7 @@ def merge(shards: Sequence[str | Path], out: str | Path, prov: Any, overwrite: b
             dst.attrs[key] = val
         dst.attrs["chunk_cells"] = C
         dst.attrs["shard"] = "1/1"
-        for i, sp in enumerate(paths):
-            # each shard is read whole before anything is written, so that a failing write (a full disk) is
-            # reported against the output and never as damage to the shard open at the time
-            with artefacts.open_h5(sp, VIABILITY_KIND) as src:
-                part = _read_shard_cells(src, C, layout=i == 0)
+        for i, part in enumerate(parts):
             if i == 0:
                 for name, axis in part.axes.items():
                     dst[name] = axis
