@@ -176,3 +176,60 @@ def test_analyze_of_a_library_is_the_upright_lqr_its_plans_end_in(library: Path,
     np.testing.assert_array_equal(P, -law.lib.K_upright[:, :3])
     np.testing.assert_array_equal(D, -law.lib.K_upright[:, 3:])
     assert isinstance(law.laws[0], TrackingLaw)
+
+
+def _blend_controller(library: Path, pick: str = "blend") -> Path:
+    path = library.parent / f"{pick}.yaml"
+    path.write_text(f"type: library\nlibrary:\n  library: {library.name}\n  pick: {pick}\n")
+    return path
+
+
+def test_a_blend_weights_the_plans_at_the_corners_of_the_triangle_that_holds_the_start(
+    library: Path, model: Model
+) -> None:
+    law = load_controller(_blend_controller(library), model)
+    assert isinstance(law, LibraryLaw)
+    X0 = vb.initial_states(model, np.array([-12.0, -10.0]), np.array([22.0, 20.0]))
+    idx, w = law.weights(X0)
+    # inside the one triangle: every plan takes part, and the weights give the start's knee and hip back
+    assert sorted(idx[0]) == [0, 1, 2] and np.all(w[0] > 0) and w[0].sum() == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(w[0] @ STARTS[idx[0], 1:3], [-12.0, 22.0], atol=1e-12)
+    # on a plan's own start the blend is that plan alone, and its law is the plan's
+    assert w[1].max() == pytest.approx(1.0, abs=1e-12)
+    # the blend's tables are the weighted sum of its plans' at every time (the tables are linear in t)
+    times = np.array([0.0, 0.37, 0.7, 1.5])
+    got = law.for_start(X0[0]).reference(times)
+    parts = [law.laws[int(k)].reference(times) for k in idx[0]]
+    for j, name in enumerate(("x_ref", "u_ref", "K")):
+        want = sum(wk * part[j] for wk, part in zip(w[0], parts, strict=True))
+        np.testing.assert_allclose(got[j], want, rtol=1e-12, atol=1e-12, err_msg=name)
+
+
+def test_a_blend_outside_the_triangles_tracks_the_nearest_plan(library: Path, model: Model) -> None:
+    law = load_controller(_blend_controller(library), model)
+    X0 = vb.initial_states(model, np.array([-28.0]), np.array([58.0]))
+    idx, w = law.weights(X0)
+    assert idx[0][0] == 0 and list(w[0]) == [1.0, 0.0, 0.0]
+    assert law.for_start(X0[0]) is law.laws[0]
+    assert "nearest start" in law.describe(X0[0]) and "outside" in law.describe(X0[0])
+
+
+def test_viability_of_a_blend_runs_each_cell_on_its_own_blend_in_the_compiled_engine(
+    library: Path, model: Model
+) -> None:
+    law = load_controller(_blend_controller(library), model)
+    cfg = vb.ViabilityConfig(duration_s=1.0)
+    knee, hip = np.array([-12.0, -9.0, -28.0, -10.0]), np.array([22.0, 15.0, 58.0, 20.0])
+    got = vb.compute_cells(model, law, cfg, knee, hip)
+    X0 = vb.initial_states(model, knee, hip)
+    for i in range(knee.size):
+        one = vb.compute_cells(model, law.for_start(X0[i]), cfg, knee[i : i + 1], hip[i : i + 1])
+        for name, values in one.items():
+            np.testing.assert_array_equal(got[name][i : i + 1], values, err_msg=f"cell {i}, {name}")
+
+
+def test_a_pick_that_is_neither_nearest_nor_blend_is_refused_naming_the_key(library: Path, model: Model) -> None:
+    path = library.parent / "bad.yaml"
+    path.write_text(f"type: library\nlibrary:\n  library: {library.name}\n  pick: closest\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml.*library\.pick.*nearest, blend"):
+        load_controller(path, model)

@@ -23,6 +23,7 @@ collocation:                # Radau on savable's graded mesh: 5 ms intervals fir
   degree: 4
   scheme: radau
   first_interval_s: 0.005
+  refine_rounds: 2          # an optimum the replay rejects: its failing intervals halved, solved again (up to twice)
 solver:                     # IPOPT (with MUMPS), as CasADi ships it
   max_iter: 3000
   tol: 1.0e-6

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.config import positive
+from orthosis_cli.config import positive, require
 from orthosis_cli.control import (
     kinds,
     tracking,  # as a module: tracking imports controllers, which imports this
@@ -48,6 +48,8 @@ Array = NDArray[Any]
 
 #: the metric a library picks its plan by, in words (stored with every library)
 METRIC = "euclidean distance of (knee, hip) in deg"
+#: how a run's law is made from the library's plans
+PICKS = ("nearest", "blend")
 
 
 @dataclass(frozen=True)
@@ -56,10 +58,12 @@ class LibraryParams:
 
     library: str
     torque_limit_nm: float | None = None
+    pick: str = "nearest"
 
     def __post_init__(self) -> None:
         if self.torque_limit_nm is not None:
             positive(self.torque_limit_nm, "torque_limit_nm")
+        require(self.pick in PICKS, "pick", f"expected one of {', '.join(PICKS)}, got {self.pick!r}")
 
 
 @dataclass(frozen=True)
@@ -191,10 +195,18 @@ class LibraryLaw(StaticLaw):
 
     name = "library"
 
-    def __init__(self, lib: PlanLibrary, torque_limit_nm: float) -> None:
+    def __init__(self, lib: PlanLibrary, torque_limit_nm: float, pick: str = "nearest") -> None:
         self.lib = lib
         self.torque_limit_nm = float(torque_limit_nm)
+        self.pick = pick
         self.laws = [tracking.TrackingLaw(lib.tables(i), torque_limit_nm) for i in range(lib.n_plans)]
+        self._mesh: Any = None
+        kh = lib.starts_deg[:, 1:3]
+        # a blend needs a triangle; with fewer than three starts not on one line every run tracks the nearest
+        if pick == "blend" and lib.n_plans >= 3 and np.linalg.matrix_rank(kh[1:] - kh[0]) == 2:
+            from scipy.spatial import Delaunay
+
+            self._mesh = Delaunay(kh)
 
     @property
     def horizon_s(self) -> float:
@@ -228,6 +240,65 @@ class LibraryLaw(StaticLaw):
         i = self.choose(x)
         return np.asarray(np.linalg.norm(np.degrees(x[..., 1:3]) - self.lib.starts_deg[i, 1:3], axis=-1))
 
+    def weights(self, x0: ArrayLike) -> tuple[Array, Array]:
+        """The plans each start (n, 6) blends and their weights, ``(idx, w)``, both (n, 3).
+
+        With ``pick: nearest``, and for a start outside the triangles of the plans' starts, the nearest
+        plan with weight 1 (and two unused slots of weight 0).  Otherwise the three plans at the corners
+        of the triangle (Delaunay, in knee and hip) that holds the start, weighted by the start's
+        barycentric coordinates: the blend's reference starts at the run's knee and hip.
+
+        Parameters
+        ----------
+        x0 : array_like
+            Initial states (n, 6).
+        """
+        x = np.asarray(x0, dtype=float).reshape(-1, 6)
+        near = np.asarray(self.choose(x)).reshape(-1)
+        idx = np.stack([near, near, near], axis=-1)
+        w = np.zeros(idx.shape)
+        w[:, 0] = 1.0
+        if self._mesh is None:
+            return idx, w
+        kh = np.degrees(x[:, 1:3])
+        ok = np.isfinite(kh).all(axis=-1)
+        simplex = np.full(x.shape[0], -1)
+        simplex[ok] = self._mesh.find_simplex(kh[ok])
+        inside = simplex >= 0
+        T = self._mesh.transform[simplex[inside]]
+        b = np.einsum("nij,nj->ni", T[:, :2], kh[inside] - T[:, 2])
+        idx[inside] = self._mesh.simplices[simplex[inside]]
+        w[inside] = np.column_stack([b, 1.0 - b.sum(axis=-1)])
+        return idx, w
+
+    def _law(self, idx: Array, w: Array) -> tracking.TrackingLaw:
+        """Plan ``idx[0]``'s law when it has all the weight, else the weighted sum of the plans' tables."""
+        if w[0] == 1.0:
+            return self.laws[int(idx[0])]
+        lib = self.lib
+        x_ref, u_ref, K = (np.tensordot(w, a[idx], axes=1) for a in (lib.x_ref, lib.u_ref, lib.K))
+        law = tracking.TrackingLaw.of(lib.t, x_ref, u_ref, K, lib.K_upright, self.torque_limit_nm)
+        return law
+
+    def describe(self, x0: ArrayLike) -> str:
+        """How the law of a run from ``x0`` (6,) is made, in words (the rig's event, simulate's note).
+
+        Parameters
+        ----------
+        x0 : array_like
+            The run's initial state.
+        """
+        x = np.asarray(x0, dtype=float).reshape(1, 6)
+        idx, w = (a[0] for a in self.weights(x))
+        near = f"the plan of the nearest start, {float(self.distance_deg(x)[0]):.2f} deg away"
+        if w[0] == 1.0:
+            return near + ("" if self.pick == "nearest" else " (outside the plans' triangles)")
+        corners = ", ".join(
+            f"({self.lib.starts_deg[i, 1]:.2f}, {self.lib.starts_deg[i, 2]:.2f}) x {wi:.3f}"
+            for i, wi in zip(idx, w, strict=True)
+        )
+        return f"a blend of the plans of three starts (knee, hip deg, weight): {corners}"
+
     def for_start(self, x0: ArrayLike) -> tracking.TrackingLaw:
         """The tracking law of a run from ``x0`` (6,).
 
@@ -236,7 +307,8 @@ class LibraryLaw(StaticLaw):
         x0 : array_like
             The run's initial state.
         """
-        return self.laws[int(self.choose(np.asarray(x0, dtype=float).reshape(6)))]
+        idx, w = self.weights(np.asarray(x0, dtype=float).reshape(1, 6))
+        return self._law(idx[0], w[0])
 
     def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None, t: ArrayLike | None = None) -> Array:
         """Not defined without a start: a library picks its plan per run (:meth:`for_start`).
@@ -290,9 +362,12 @@ class LibraryLaw(StaticLaw):
         X0 : array_like
             Initial states (n, 6).
         """
-        idx = self.choose(np.asarray(X0, dtype=float).reshape(-1, 6))
-        used, inverse = np.unique(idx, return_inverse=True)
-        return [self.laws[int(i)] for i in used], inverse.astype(np.int64)
+        idx, w = self.weights(X0)
+        # one law per distinct (plans, weights): a nearest pick shares its plan's law among its starts
+        key = np.concatenate([idx.astype(float), w], axis=-1)
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        laws = [self._law(idx[i], w[i]) for i in first]
+        return laws, inverse.reshape(-1).astype(np.int64)
 
 
 def _make(spec: ControllerSpec, model: Model) -> LibraryLaw:
@@ -301,7 +376,7 @@ def _make(spec: ControllerSpec, model: Model) -> LibraryLaw:
     remedy = "build it again with orthosis plan --library on this model"
     tracking.refuse_other_model(lib.model_sha256, model, params.library, "a plan library", remedy)
     limit = lib.torque_limit_nm if params.torque_limit_nm is None else params.torque_limit_nm
-    return LibraryLaw(lib, limit)
+    return LibraryLaw(lib, limit, params.pick)
 
 
 def _resolve(params: LibraryParams, base: Path) -> LibraryParams:

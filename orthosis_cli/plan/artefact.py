@@ -12,7 +12,8 @@ Layout (HDF5, sealed and written atomically by :func:`orthosis_cli.artefacts.wri
   torque_nm``), with the chosen level and its margins as attributes of ``/margins``;
 * ``/attempts``: per level tried, in the order tried, ``level`` (1-based), ``status`` (IPOPT's, codes
   of its ``names``), ``iterations``, ``solve_seconds``, ``replay`` (-1: no optimum to replay,
-  0 failed, 1 passed) and ``replay_defect_deg``;
+  0 failed, 1 passed), ``replay_defect_deg``, ``refine_rounds`` and ``intervals`` (the kept optimum's
+  mesh: the config's, or finer after refinement);
 * ``/replay``: the chosen optimum's replay figures, as attributes;
 * ``/check``: the nominal tracking run's figures (JSON ``summary`` attribute).
 
@@ -151,6 +152,10 @@ def write_plan(
         defects = [math.nan if a.replay_defect_deg is None else a.replay_defect_deg for a in plan.attempts]
         at["replay_defect_deg"] = np.array(defects, dtype=float)
         at["replay_defect_deg"].attrs["units"] = "deg: the replay's largest interval-end angle error (NaN: no replay)"
+        at["refine_rounds"] = np.array([a.refine_rounds for a in plan.attempts], dtype=np.int64)
+        at["refine_rounds"].attrs["meaning"] = "rounds of mesh refinement of the attempt's kept optimum"
+        at["intervals"] = np.array([a.intervals for a in plan.attempts], dtype=np.int64)
+        at["intervals"].attrs["meaning"] = "the kept optimum's collocation intervals (0: no optimum)"
         rp = fh.create_group("replay")
         rp.attrs["passed"] = plan.replay.passed
         for name in REPLAY_FIELDS:

@@ -53,10 +53,10 @@ def plan_start(task: StartTask) -> tuple[int, dict[str, Any]]:
     tr = cached_transcription(task.model, task.cfg.savable())
     warm = None if task.optimum is None else tr.guess_from(*task.optimum)
     try:
-        p, _ = trajectory.plan(task.model, task.cfg, task.x0, transcription=tr, warm=warm)
+        p, sol_tr = trajectory.plan(task.model, task.cfg, task.x0, transcription=tr, warm=warm)
     except SynthesisError as exc:
         return task.index, {"ok": False, "reason": str(exc), "seconds": time.perf_counter() - wall}
-    g = tvlqr.tvlqr(task.model, task.cfg, tr, p.solution)
+    g = tvlqr.tvlqr(task.model, task.cfg, sol_tr, p.solution)  # a refined optimum has its own mesh
     return task.index, {
         "ok": True,
         "t": g.t,

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from orthosis_cli.errors import ConfigError, SynthesisError
 from orthosis_cli.model import Model
 from orthosis_cli.plan.config import PlanConfig
+from orthosis_cli.savable.refine import refine
 from orthosis_cli.savable.replay import ReplayResult, replay
 from orthosis_cli.savable.transcription import Solution, Transcription
 
@@ -124,6 +125,8 @@ class Attempt:
     seconds: float
     replay_passed: bool | None  # None: IPOPT found no optimum, nothing to replay
     replay_defect_deg: float | None = None  # the replay's largest interval-end angle error, deg
+    refine_rounds: int = 0  # rounds of mesh refinement the kept optimum took (savable/refine.py)
+    intervals: int = 0  # the kept optimum's intervals (the config's, or more after refinement)
 
     def as_dict(self) -> dict[str, Any]:
         """The attempt as plain values (``level`` counted from 1, as the command's output counts levels)."""
@@ -134,6 +137,8 @@ class Attempt:
             "solve_seconds": self.seconds,
             "replay_passed": self.replay_passed,
             "replay_defect_deg": self.replay_defect_deg,
+            "refine_rounds": self.refine_rounds,
+            "intervals": self.intervals,
         }
 
 
@@ -194,6 +199,13 @@ def plan(
         a savable map's optimum of this start
         (:meth:`~orthosis_cli.savable.transcription.Transcription.guess_from`); the cold guess is
         tried as well where it fails.
+
+    Returns
+    -------
+    tuple
+        The plan and the transcription its optimum solves: ``transcription`` (or the one built here), or a
+        refined one when the replay rejected the optimum on the config's mesh
+        (:func:`orthosis_cli.savable.refine.refine`, ``collocation.refine_rounds``).
     """
     import time
 
@@ -204,7 +216,7 @@ def plan(
     build = time.perf_counter() - t0
     attempts: list[Attempt] = []
     n = len(cfg.margins)
-    found: dict[int, tuple[Solution, ReplayResult]] = {}
+    found: dict[int, tuple[Solution, ReplayResult, Transcription]] = {}
 
     optima: dict[int, Solution] = {}  # every optimum found, a warm start for the next level
 
@@ -214,23 +226,42 @@ def plan(
         # a savable optimum starts only the savable problem itself (the last level): as a start for a tight
         # level it led IPOPT through 861 slow iterations to "infeasible" on a start the cold guess plans
         w0 = optima[near].w if near is not None else (warm if i == n - 1 else None)
-        sol = tr.solve(x0, w0, margins=level.margins())
-        if not sol.succeeded and w0 is not None:  # a warm start can mislead IPOPT: the cold guess as well
-            sol = tr.solve(x0, None, margins=level.margins())
-        if sol.succeeded:
-            optima[i] = sol
-        rep = replay(model, scfg, sol) if sol.succeeded else None
+        # a warm start can mislead IPOPT, to no optimum or to one the replay rejects even refined: then the
+        # cold guess as well (at knee -7.5, hip 20 deg level 2 warm from level 3 failed; cold it passes)
+        iterations, seconds = 0, 0.0
+        status, rep, kept, kept_tr, rounds = "other", None, None, tr, 0
+        for w in [w0, None] if w0 is not None else [None]:
+            sol = tr.solve(x0, w, margins=level.margins())
+            iterations += sol.iterations
+            seconds += sol.seconds
+            status = sol.status
+            if not sol.succeeded:
+                continue
+            optima.setdefault(i, sol)  # on the config's mesh: a warm start for the other levels
+            rep = replay(model, scfg, sol)
+            kept, kept_tr, rounds = sol, tr, 0
+            if not rep.passed:
+                r = refine(tr, x0, sol, rep, margins=level.margins())
+                iterations += r.iterations
+                seconds += r.seconds
+                kept, rep, kept_tr, rounds = r.solution, r.replay, r.transcription, r.rounds
+            if rep.passed:
+                break
+        status = status if kept is None else kept.status
         passed = None if rep is None else rep.passed
         defect = None if rep is None else rep.max_defect_deg
-        attempts.append(Attempt(i, sol.status, sol.iterations, sol.seconds, passed, defect))
+        size = 0 if kept is None else kept.t.size - 1
+        attempts.append(Attempt(i, status, iterations, seconds, passed, defect, rounds, size))
         verdict = "no optimum" if rep is None else ("replay verified" if rep.passed else "replay failed")
+        if rounds:
+            verdict += f" after {rounds} round{'s' if rounds > 1 else ''} of mesh refinement ({size} intervals)"
         say(
             f"plan: margin level {i + 1}/{n} (knee {level.knee_deg:g} deg, ZMP {level.zmp_m * 1e3:g} mm, "
-            f"band {level.band_deg:g} deg, torque {level.torque_nm:g} Nm): {sol.status}, {sol.iterations} iterations, "
-            f"{sol.seconds:.1f} s; {verdict}"
+            f"band {level.band_deg:g} deg, torque {level.torque_nm:g} Nm): {status}, {iterations} iterations, "
+            f"{seconds:.1f} s; {verdict}"
         )
-        if rep is not None and rep.passed:
-            found[i] = (sol, rep)
+        if rep is not None and rep.passed and kept is not None:
+            found[i] = (kept, rep, kept_tr)
             return True
         return False
 
@@ -254,8 +285,8 @@ def plan(
                 lo = mid
     if found:
         best = min(found)
-        sol, rep = found[best]
-        return Plan(x0, best, sol, rep, tuple(attempts), build), tr
+        sol, rep, sol_tr = found[best]
+        return Plan(x0, best, sol, rep, tuple(attempts), build), sol_tr
     tried = "; ".join(
         f"level {a.level + 1}: {a.status}" + ("" if a.replay_passed is None else ", replay failed") for a in attempts
     )

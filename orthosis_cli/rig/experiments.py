@@ -97,12 +97,12 @@ def _pick(host: Host, library: Any, est: Estimate) -> Controller:
     tick = time.perf_counter()
     start = np.concatenate([est.q.mean(axis=0), np.zeros(3)])
     law = for_start(library, start)
-    dist = float(np.asarray(library.distance_deg(start)))
+    how = library.describe(start)
     host.event(
         "plan",
         "picked",
-        f"the plan of the nearest start, {dist:.2f} deg away (measured knee {math.degrees(start[1]):.2f}, hip "
-        f"{math.degrees(start[2]):.2f} deg), in {1e3 * (time.perf_counter() - tick):.2f} ms",
+        f"{how} (measured knee {math.degrees(start[1]):.2f}, hip {math.degrees(start[2]):.2f} deg), in "
+        f"{1e3 * (time.perf_counter() - tick):.2f} ms",
     )
     return law
 

@@ -9,7 +9,8 @@ code   name                meaning
 1      infeasible          IPOPT stopped at a point of locally minimal infeasibility from
                            every start tried (a local verdict: IPOPT proves nothing globally)
 2      undecided           a solver failure or the iteration limit; never counted as either
-3      unverified          IPOPT succeeded but the replay did not confirm it (undecided too)
+3      unverified          IPOPT succeeded but the replay did not confirm it, on the margins
+                           and on a refined mesh (undecided too)
 5      no_balanced_ic      Eq. 21 has no admissible ankle angle
 =====  ==================  ==============================================================
 
@@ -19,7 +20,7 @@ Code 4 is left free so that ``no_balanced_ic`` has the code it has in a viabilit
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from numpy.typing import NDArray
 
 from orthosis_cli.model import Model
 from orthosis_cli.savable.config import SavableConfig
+from orthosis_cli.savable.refine import on_mesh, refine
 from orthosis_cli.savable.replay import replay
 from orthosis_cli.savable.transcription import INFEASIBLE, Solution, Transcription, status_code
 from orthosis_cli.sim import verdict
@@ -83,15 +85,18 @@ def cached_transcription(model: Model, cfg: SavableConfig) -> Transcription:
 
 
 def _confirm(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solution, Any, int, float]:
-    """Replay an optimum; if it fails, re-solve with the margins (from it, then cold) and replay those.
+    """Replay an optimum; if it fails, re-solve with the margins (from it, then cold) and replay those;
+    if those fail too, refine the mesh where the replay failed (:mod:`orthosis_cli.savable.refine`).
 
     From the optimum itself the margin solve takes a fraction of a second; the cold one is slower but
-    lands elsewhere more often (on one start of the coarse map it was the only one that passed).
+    lands elsewhere more often (on one start of the coarse map it was the only one that passed).  The
+    solution kept after refinement is on its own finer mesh.
     """
     rep = replay(tr.model, tr.cfg, sol)
     if rep.passed:
         return True, sol, rep, 0, 0.0
     iterations, seconds = 0, 0.0
+    rejected: tuple[Solution, Any, bool] = (sol, rep, False)  # the optimum to refine, its replay, its back-off
     for w0 in (sol.w, None):
         tight = tr.solve(x0, w0, backoff=True)
         iterations += tight.iterations
@@ -100,6 +105,13 @@ def _confirm(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solutio
             rep2 = replay(tr.model, tr.cfg, tight)
             if rep2.passed:
                 return True, tight, rep2, iterations, seconds
+            if not rejected[2]:
+                rejected = (tight, rep2, True)
+    r = refine(tr, x0, rejected[0], rejected[1], backoff=rejected[2])
+    iterations += r.iterations
+    seconds += r.seconds
+    if r.replay.passed:
+        return True, r.solution, r.replay, iterations, seconds
     return False, sol, rep, iterations, seconds
 
 
@@ -109,8 +121,9 @@ def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int
     1. The problem on the exact thresholds, from the solved neighbour ``warm`` or the cold guess.
     2. An optimum is replayed.  One that fails the replay (an optimum rides its constraints, and the
        replay samples between the collocation points) is solved again with the back-off margins, from
-       itself and then from the cold guess, and those are replayed: savable if any passes, unverified
-       if none does.
+       itself and then from the cold guess, and those are replayed; if none passes, the mesh is refined
+       where the replay failed (``collocation.refine_rounds``): savable if any passes, unverified if
+       none does.
     3. When step 1 started from a neighbour and found no optimum, and ``solver.cold_retry`` is set,
        steps 1-2 run again from the cold guess, and that decides.
 
@@ -179,9 +192,10 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
         if code == SAVABLE:
             res["effort_nm2s"][i] = sol.effort
             res["peak_torque_nm"][i] = float(np.abs(sol.u).max())
-            res["x"][i] = sol.x
-            res["u"][i] = sol.u
+            res["x"][i], res["u"][i] = on_mesh(sol, tr.t)  # a refined optimum at the map's own boundaries
         # only the cell just before is a neighbour worth starting from: inside a region nothing saves,
         # a cold start is the one attempt, not a second after a stale warm start
-        warm = sol if code == SAVABLE else None
+        warm = None
+        if code == SAVABLE:  # a refined optimum has its own mesh: written on this one for the neighbour
+            warm = sol if sol.t.size == tr.t.size else replace(sol, w=tr.guess_from(sol.t, sol.x, sol.u))
     return task.index, res

@@ -40,9 +40,13 @@ class CollocationConfig:
     degree: int = 4
     scheme: str = "radau"
     first_interval_s: float | None = 0.005
+    #: how many times an optimum the replay rejects is solved again on a mesh whose failing intervals are
+    #: halved (:mod:`orthosis_cli.savable.refine`); 0: never
+    refine_rounds: int = 2
 
     def __post_init__(self) -> None:
         require(self.intervals >= 2, "collocation.intervals", f"must be at least 2, got {self.intervals}")
+        require(0 <= self.refine_rounds <= 6, "collocation.refine_rounds", f"must be 0..6, got {self.refine_rounds}")
         require(1 <= self.degree <= 9, "collocation.degree", f"must be 1..9, got {self.degree}")
         require(self.scheme in SCHEMES, "collocation.scheme", f"expected one of {', '.join(SCHEMES)}")
         if self.first_interval_s is not None:

@@ -46,6 +46,9 @@ class ReplayResult:
     zmp_max_m: float
     final_error_deg: float  # the largest joint's distance from upright at the end
     open_loop_divergence_s: float  # when one whole-horizon open-loop run leaves defect_deg (inf: never)
+    #: the intervals (indices into the mesh) that end further from the collocation than the tolerances, or in
+    #: which the knee or the ZMP crosses its threshold: where a refined mesh would help (:mod:`.refine`)
+    bad_intervals: tuple[int, ...] = ()
 
 
 def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
@@ -62,8 +65,15 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
     """
     p = kernel.pack_plant(Plant(model, cfg.plant))
     P = np.repeat(p[None, :], 2, axis=0)
-    steps = cfg.replay_steps
     lengths = np.diff(sol.t)
+    # the solution's own mesh (a refined one differs from the config's): no step longer than replay.dt_s
+    steps = np.maximum(1, np.ceil(lengths / cfg.replay.dt_s - 1e-9)).astype(int)
+    a = model.params.assumptions
+    th = cfg.thresholds
+    tol = cfg.replay
+    knee_lim = math.radians(th.hyperextension_deg + tol.angle_tol_deg)
+    heel, toe = a.support_heel_m - tol.zmp_tol_m, a.support_toe_m + tol.zmp_tol_m
+    bad: list[int] = []
     lim = math.radians(cfg.replay.defect_deg)  # the open-loop run's angles
     # row 0 restarts from the collocation's state at each interval; row 1 runs open-loop throughout
     open_loop = sol.x[0].copy()
@@ -74,6 +84,7 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
     for k, (m, h) in enumerate(zip(steps, lengths, strict=True)):
         X = np.vstack([sol.x[k], open_loop])
         dt = float(h) / int(m)
+        crossed = False
         for i in range(int(m)):
             s = (i + 0.5) / m
             u = (1.0 - s) * sol.u[k] + s * sol.u[k + 1]
@@ -82,9 +93,12 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
             zmin, zmax = min(zmin, z), max(zmax, z)
             X = kernel.step_held(X, P, U, dt)
             knee = max(knee, float(X[0, 1]))
+            crossed = crossed or not (heel <= z <= toe and X[0, 1] < knee_lim)
         err = np.degrees(np.abs(X[0] - sol.x[k + 1]))
         defect = max(defect, float(err[:3].max()))
         speed_defect = max(speed_defect, float(err[3:].max()))
+        if crossed or err[:3].max() > tol.defect_deg or err[3:].max() > tol.speed_defect_deg_s:
+            bad.append(k)
         open_loop = X[1]
         if math.isinf(diverged) and not (
             np.all(np.isfinite(open_loop)) and np.abs(open_loop[:3] - sol.x[k + 1, :3]).max() <= lim
@@ -93,9 +107,6 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
     z_end = float(kernel.eval_held(sol.x[-1:], p[None, :], sol.u[-1:])[0, _ZMP])
     zmin, zmax = min(zmin, z_end), max(zmax, z_end)
     final = float(np.degrees(np.abs(sol.x[-1, :3] - Q0)).max())
-    a = model.params.assumptions
-    th = cfg.thresholds
-    tol = cfg.replay
     ok = (
         math.degrees(knee) < th.hyperextension_deg + tol.angle_tol_deg
         and zmin >= a.support_heel_m - tol.zmp_tol_m
@@ -113,4 +124,5 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
         zmp_max_m=zmax,
         final_error_deg=final,
         open_loop_divergence_s=diverged,
+        bad_intervals=tuple(bad),
     )

@@ -148,16 +148,17 @@ class Transcription:
     """The NLP of :mod:`this module <orthosis_cli.savable.transcription>` for one model and config.
 
     Building it takes about a second; one instance solves every start of a chunk (the initial state
-    is a parameter).
+    is a parameter).  ``mesh`` replaces the config's interval boundaries (a refined mesh,
+    :mod:`orthosis_cli.savable.refine`).
     """
 
-    def __init__(self, model: Model, cfg: SavableConfig) -> None:
+    def __init__(self, model: Model, cfg: SavableConfig, mesh: Array | None = None) -> None:
         self.model = model
         self.cfg = cfg
         col = cfg.collocation
-        n, d = col.intervals, col.degree
+        self.t = cfg.mesh if mesh is None else np.asarray(mesh, dtype=float)
+        n, d = self.t.size - 1, col.degree
         self.n, self.d = n, d
-        self.t = cfg.mesh
         h = ca.DM(np.diff(self.t)).T  # (1, n): each interval's length
         C, D, tau = _collocation_matrices(d, col.scheme)
         self._tau = tau
@@ -261,6 +262,30 @@ class Transcription:
         us = np.stack([np.interp(self.t, t, u[:, j]) for j in range(2)], axis=1)  # (n + 1, 2)
         xcg = np.repeat(xs[:, : self.n], self.d, axis=1)
         return np.concatenate([xs.ravel(order="F"), xcg.ravel(order="F"), us.ravel()])
+
+    def collocation_times(self) -> Array:
+        """The times of the collocation points, s, laid out as the decision vector holds them (n * d,)."""
+        h = np.diff(self.t)
+        return (self.t[:-1, None] + h[:, None] * self._tau[None, 1:]).ravel()
+
+    def guess_refined(self, coarse: Transcription, sol: Solution) -> Array:
+        """A warm start from ``sol``, a solution of ``coarse`` whose mesh this one refines.
+
+        The states at this mesh's boundaries and collocation points are ``coarse``'s polynomials there
+        (:meth:`states`), and the torques its linear ones: the coarse solution itself, written on the finer
+        mesh, so IPOPT starts next to it.
+
+        Parameters
+        ----------
+        coarse : Transcription
+            The transcription ``sol`` solves.
+        sol : Solution
+            Its solution.
+        """
+        xs = coarse.states(sol, self.t)  # (n + 1, 6)
+        xc = coarse.states(sol, self.collocation_times())  # (n * d, 6)
+        us = np.stack([np.interp(self.t, sol.t, sol.u[:, j]) for j in range(2)], axis=1)
+        return np.concatenate([xs.ravel(), xc.ravel(), us.ravel()])
 
     def states(self, sol: Solution, t: Array) -> Array:
         """The collocation polynomials' state at times ``t`` (s, within the horizon), shape (len(t), 6).
