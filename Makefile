@@ -159,8 +159,12 @@ reproduce: $(STAMP)
 	$(ORTHOSIS) plan --model $(PAPER_MODEL) --library $(OUT)/savable.h5 --knee-deg -23.6 --hip-deg 54 \
 	  --config configs/paper/plan.yaml \
 	  --out $(OUT)/library.h5 --overwrite --json > $(OUT)/library.json
-	printf 'kind: orthosis/controller\nschema_version: 1\ntype: library\nlibrary:\n  library: library.h5\n' \
+	printf 'kind: orthosis/controller\nschema_version: 1\ntype: library\nlibrary:\n  library: library.h5\n  pick: blend\n' \
 	  > $(OUT)/plan_track.yaml
+	# plan and track on the virtual rig: Sect. 4.1's crouch, every default non-ideality, 5 s
+	$(ORTHOSIS) run-rig --model $(PAPER_MODEL) --controller $(OUT)/plan_track.yaml -e crouch-to-stand \
+	  --truth configs/rig/truth.yaml --set experiments.crouch_to_stand.duration_s=5 --set trace=none \
+	  --out $(OUT)/rig_plan_track.h5 --overwrite --json > $(OUT)/rig_plan_track.json
 	# every compared controller on the shipped model: the default and the held-out grid, the crouch, J, robustness
 	for c in $(COMPARED); do \
 	  $(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/$$c.yaml --config configs/paper/viability.yaml \

@@ -68,12 +68,18 @@ def library(tmp_path: Path, model: Model) -> Path:
     return path
 
 
+def _controller(library: Path, pick: str) -> Path:
+    path = library.parent / f"{pick}.yaml"
+    path.write_text(f"type: library\nlibrary:\n  library: {library.name}\n  pick: {pick}\n")
+    return path
+
+
 def _x0(model: Model, knee: float, hip: float) -> np.ndarray:
     return vb.initial_states(model, np.array([knee]), np.array([hip]))[0]
 
 
 def test_a_run_tracks_the_plan_of_the_nearest_start_in_knee_and_hip(library: Path, model: Model) -> None:
-    law = load_controller(library, model)
+    law = load_controller(_controller(library, "nearest"), model)
     assert isinstance(law, LibraryLaw) and law.lib.n_plans == 3
     X0 = vb.initial_states(model, np.array([-22.0, -11.0, -4.0, -16.0]), np.array([50.0, 18.0, 3.0, 37.0]))
     np.testing.assert_array_equal(law.choose(X0), [0, 1, 2, 1])
@@ -92,7 +98,7 @@ def test_a_library_without_a_start_is_refused_with_a_clear_line(library: Path, m
 
 
 def test_viability_runs_each_cell_on_the_plan_it_picked_in_the_compiled_engine(library: Path, model: Model) -> None:
-    law = load_controller(library, model)
+    law = load_controller(_controller(library, "nearest"), model)
     cfg = vb.ViabilityConfig(duration_s=2.0)
     knee, hip = np.array([-22.0, -11.0, -4.0, -16.0, -8.0]), np.array([50.0, 18.0, 3.0, 37.0, 10.0])
     got = vb.compute_cells(model, law, cfg, knee, hip)
@@ -106,7 +112,7 @@ def test_viability_runs_each_cell_on_the_plan_it_picked_in_the_compiled_engine(l
 def test_simulate_tracks_the_picked_plan(library: Path, model: Model, paper_dir: Path, tmp_path: Path) -> None:
     from orthosis_cli.sim.simulate import InitialCondition, SimulateConfig, simulate
 
-    law = load_controller(library, model)
+    law = load_controller(_controller(library, "nearest"), model)
     cfg = SimulateConfig(initial=InitialCondition(knee_deg=-11.0, hip_deg=18.0), duration_s=1.0)
     a = simulate(model, law, cfg)
     b = simulate(model, law.laws[1], cfg)
@@ -135,7 +141,7 @@ def test_the_rig_picks_the_plan_from_the_measured_start_before_it_enables(librar
 
     from orthosis_cli.rig.run import RigRunSpec, run_rig
 
-    law = load_controller(library, model)
+    law = load_controller(_controller(library, "nearest"), model)
     out = library.parent / "rig.h5"
     run_rig(model, law, RigRunSpec("crouch-to-stand"), ideal_config(0.4), IDEAL, out)
     with h5py.File(out) as fh:
@@ -178,16 +184,10 @@ def test_analyze_of_a_library_is_the_upright_lqr_its_plans_end_in(library: Path,
     assert isinstance(law.laws[0], TrackingLaw)
 
 
-def _blend_controller(library: Path, pick: str = "blend") -> Path:
-    path = library.parent / f"{pick}.yaml"
-    path.write_text(f"type: library\nlibrary:\n  library: {library.name}\n  pick: {pick}\n")
-    return path
-
-
 def test_a_blend_weights_the_plans_at_the_corners_of_the_triangle_that_holds_the_start(
     library: Path, model: Model
 ) -> None:
-    law = load_controller(_blend_controller(library), model)
+    law = load_controller(_controller(library, "blend"), model)
     assert isinstance(law, LibraryLaw)
     X0 = vb.initial_states(model, np.array([-12.0, -10.0]), np.array([22.0, 20.0]))
     idx, w = law.weights(X0)
@@ -206,7 +206,7 @@ def test_a_blend_weights_the_plans_at_the_corners_of_the_triangle_that_holds_the
 
 
 def test_a_blend_outside_the_triangles_tracks_the_nearest_plan(library: Path, model: Model) -> None:
-    law = load_controller(_blend_controller(library), model)
+    law = load_controller(_controller(library, "blend"), model)
     X0 = vb.initial_states(model, np.array([-28.0]), np.array([58.0]))
     idx, w = law.weights(X0)
     assert idx[0][0] == 0 and list(w[0]) == [1.0, 0.0, 0.0]
@@ -217,7 +217,7 @@ def test_a_blend_outside_the_triangles_tracks_the_nearest_plan(library: Path, mo
 def test_viability_of_a_blend_runs_each_cell_on_its_own_blend_in_the_compiled_engine(
     library: Path, model: Model
 ) -> None:
-    law = load_controller(_blend_controller(library), model)
+    law = load_controller(_controller(library, "blend"), model)
     cfg = vb.ViabilityConfig(duration_s=1.0)
     knee, hip = np.array([-12.0, -9.0, -28.0, -10.0]), np.array([22.0, 15.0, 58.0, 20.0])
     got = vb.compute_cells(model, law, cfg, knee, hip)
@@ -233,3 +233,12 @@ def test_a_pick_that_is_neither_nearest_nor_blend_is_refused_naming_the_key(libr
     path.write_text(f"type: library\nlibrary:\n  library: {library.name}\n  pick: closest\n")
     with pytest.raises(ConfigError, match=r"bad\.yaml.*library\.pick.*nearest, blend"):
         load_controller(path, model)
+
+
+def test_a_library_artefact_given_as_the_controller_blends(library: Path, model: Model) -> None:
+    law = load_controller(library, model)
+    assert isinstance(law, LibraryLaw) and law.pick == "blend"
+    # on a plan's own start the blend is that plan, the very law, whatever the triangle's corner order
+    X0 = vb.initial_states(model, STARTS[:, 1], STARTS[:, 2])
+    for i in range(3):
+        assert law.for_start(X0[i]) is law.laws[i]

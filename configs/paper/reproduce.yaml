@@ -13,7 +13,7 @@ compared:
   - {name: paper_lqr, structure: LQR structure, label: "paper's gains (Eq. 25)"}
   - {name: synth_lqr, structure: LQR structure, label: "pole placement, screened"}
   - {name: design_lqr, structure: LQR structure, label: "viability design (P, D)"}
-  - {name: plan_track, structure: plan and track, label: "plan library: the nearest savable start's plan, TVLQR"}
+  - {name: plan_track, structure: plan and track, label: "plan library: the nearest savable starts' plans blended, TVLQR"}
 # Sect. 6's future-work controllers with and without the foot spring (var_foot_NAME_*, var_nofoot_NAME_*);
 # shipped: the controller is configs/paper/NAME.yaml (the others are compared controllers already there)
 variants:

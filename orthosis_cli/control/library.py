@@ -58,7 +58,7 @@ class LibraryParams:
 
     library: str
     torque_limit_nm: float | None = None
-    pick: str = "nearest"
+    pick: str = "blend"
 
     def __post_init__(self) -> None:
         if self.torque_limit_nm is not None:
@@ -195,7 +195,7 @@ class LibraryLaw(StaticLaw):
 
     name = "library"
 
-    def __init__(self, lib: PlanLibrary, torque_limit_nm: float, pick: str = "nearest") -> None:
+    def __init__(self, lib: PlanLibrary, torque_limit_nm: float, pick: str = "blend") -> None:
         self.lib = lib
         self.torque_limit_nm = float(torque_limit_nm)
         self.pick = pick
@@ -269,6 +269,11 @@ class LibraryLaw(StaticLaw):
         b = np.einsum("nij,nj->ni", T[:, :2], kh[inside] - T[:, 2])
         idx[inside] = self._mesh.simplices[simplex[inside]]
         w[inside] = np.column_stack([b, 1.0 - b.sum(axis=-1)])
+        # on a plan's own start (to rounding) the run tracks that plan, not a blend equal to it
+        own = w.max(axis=-1) >= 1.0 - 1e-9
+        corner = idx[own, np.argmax(w[own], axis=-1)]
+        idx[own] = corner[:, None]
+        w[own] = [1.0, 0.0, 0.0]
         return idx, w
 
     def _law(self, idx: Array, w: Array) -> tracking.TrackingLaw:

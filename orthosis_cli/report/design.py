@@ -80,8 +80,21 @@ def section_design(out: Path) -> list[str]:
             f"and the crouch of Sect. 4.1 (margins {levels}); {len(lib['no_plan'])} without a plan at any level "
             f"(a run from there tracks the nearest planned start's); wall time: median "
             f"{wall_time(lib['plan_seconds_median'])} a plan, {wall_time(lib['wall_seconds'], '.0f')} in all. "
-            "A run picks the plan whose start is nearest "
-            "in knee and hip. Its crouch beside the paper MBC's: [figure](plan_track_vs_mbc.png).",
+            "A run tracks the blend of the plans at the corners of the triangle (in knee and hip) that holds its "
+            "start, weighted by the start's barycentric coordinates (the nearest plan outside the triangles). "
+            "Its crouch beside the paper MBC's: [figure](plan_track_vs_mbc.png).",
+        ]
+    rig = json_of(out, "rig_plan_track")
+    if rig is not None:
+        m = rig["metrics"]["truth_left"]
+        faults = rig.get("faults") or []
+        lines += [
+            "",
+            "Plan and track on the virtual rig (`run-rig`, Sect. 4.1's crouch, 5 s, the default non-idealities of "
+            f"`configs/rig/truth.yaml`, rig_plan_track.h5): device {rig['device_state']}, "
+            f"{len(faults)} fault{'' if len(faults) == 1 else 's'}, {rig['device']['missed_command_periods']} "
+            f"missed command periods; the largest joint error at the end {m['final_error_deg']:.2f} deg, peak "
+            f"torque {m['peak_torque_nm']:.2f} Nm, settled at {ms(m['settling_time_s'])}.",
         ]
     return lines
 
