@@ -242,3 +242,62 @@ def test_a_library_artefact_given_as_the_controller_blends(library: Path, model:
     X0 = vb.initial_states(model, STARTS[:, 1], STARTS[:, 2])
     for i in range(3):
         assert law.for_start(X0[i]) is law.laws[i]
+
+
+def model_of(paper_dir: Path) -> Model:
+    from orthosis_cli.model.io import load_model
+
+    return load_model(paper_dir / "model.yaml")
+
+
+def _rig_planning(library: Path, limit_s: float) -> Path:
+    path = library.parent / "plan_on_rig.yaml"
+    path.write_text(
+        f"type: library\nlibrary:\n  library: {library.name}\n  plan_on_rig:\n    beyond_deg: 0.0\n"
+        f"    config: paper:plan\n    time_limit_s: {limit_s}\n"
+    )
+    return path
+
+
+def _run_rig(paper_dir: Path, controller: Path, out: Path) -> object:
+    args = ["run-rig", "--model", str(paper_dir / "model.yaml"), "--controller", str(controller)]
+    args += ["-e", "crouch-to-stand", "--out", str(out), "--json"]
+    args += ["--set", "experiments.crouch_to_stand.duration_s=0.4", "--set", "truth.ideal=true"]
+    return runner.invoke(app, args)
+
+
+def test_a_rig_start_that_cannot_be_planned_in_time_leaves_the_device_disabled_exit_6(
+    library: Path, paper_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "rig.h5"
+    # 0.05 s is less than the planning process takes to start: the limit passes, the child is stopped
+    res = _run_rig(paper_dir, _rig_planning(library, 0.05), out)
+    assert res.exit_code == 6, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and "within 0.05 s" in lines[0] and "not enabled" in lines[0], res.output
+    # nothing recorded, nothing left: the retry is not refused as "output exists"
+    assert not out.exists()
+
+
+def test_the_rig_plans_a_start_no_plan_is_near_before_it_enables_and_tracks_that_plan(
+    library: Path, paper_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "rig.h5"
+    res = _run_rig(paper_dir, _rig_planning(library, 600.0), out)
+    assert res.exit_code == 0, res.output
+    with h5py.File(out) as fh:
+        events = [json.loads(e) for e in fh["events"][()]]
+        t, q, qd, u = (fh[f"host/{k}"][()] for k in ("t_s", "q", "qd", "u_cmd"))
+    names = [e.get("name") for e in events if e.get("kind") == "plan"]
+    assert names == ["planning", "planned"], events[:6]
+    planned = next(e for e in events if e.get("name") == "planned")
+    assert "margin level" in planned["detail"]
+    first_enable = next(i for i, e in enumerate(events) if e.get("kind") == "command" and e.get("name") == "enable")
+    assert events.index(planned) < first_enable
+    # what it tracked is the new plan, not a pick of the library's: their commands differ from the first period
+    law = load_controller(library, model_of(paper_dir))
+    on = np.nonzero(np.abs(u).sum(axis=(1, 2)) > 0)[0]
+    t0 = t[on[0]]
+    picked = law.for_start(np.concatenate([q[on[0]].mean(axis=0), np.zeros(3)]))
+    lib_u = np.stack([picked.torques(q[k], qd[k], t=t[k] - t0) for k in on])
+    assert np.abs(u[on] - lib_u).max() > 0.5

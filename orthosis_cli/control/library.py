@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.config import positive, require
+from orthosis_cli.config import non_negative, positive, require
 from orthosis_cli.control import (
     kinds,
     tracking,  # as a module: tracking imports controllers, which imports this
@@ -53,12 +53,33 @@ PICKS = ("nearest", "blend")
 
 
 @dataclass(frozen=True)
+class RigPlanParams:
+    """``library.plan_on_rig``: plan from the measured start on the rig when no plan's start is near it.
+
+    ``run-rig`` reads the start while the device is ready; when the nearest plan's start is more than
+    ``beyond_deg`` from it (in :data:`METRIC`), it plans that start (``orthosis plan``'s search, with
+    the plan config ``config``: a file relative to the controller file, or ``paper:plan``), in a
+    process of its own that is stopped after ``time_limit_s``.  No plan in time leaves the device
+    disabled (exit 6).
+    """
+
+    beyond_deg: float = 3.0
+    config: str = "paper:plan"
+    time_limit_s: float = 60.0
+
+    def __post_init__(self) -> None:
+        non_negative(self.beyond_deg, "plan_on_rig.beyond_deg")
+        positive(self.time_limit_s, "plan_on_rig.time_limit_s")
+
+
+@dataclass(frozen=True)
 class LibraryParams:
     """The ``library`` section of a controller file."""
 
     library: str
     torque_limit_nm: float | None = None
     pick: str = "blend"
+    plan_on_rig: RigPlanParams | None = None
 
     def __post_init__(self) -> None:
         if self.torque_limit_nm is not None:
@@ -195,10 +216,13 @@ class LibraryLaw(StaticLaw):
 
     name = "library"
 
-    def __init__(self, lib: PlanLibrary, torque_limit_nm: float, pick: str = "blend") -> None:
+    def __init__(
+        self, lib: PlanLibrary, torque_limit_nm: float, pick: str = "blend", plan_on_rig: RigPlanParams | None = None
+    ) -> None:
         self.lib = lib
         self.torque_limit_nm = float(torque_limit_nm)
         self.pick = pick
+        self.plan_on_rig = plan_on_rig
         self.laws = [tracking.TrackingLaw(lib.tables(i), torque_limit_nm) for i in range(lib.n_plans)]
         self._mesh: Any = None
         kh = lib.starts_deg[:, 1:3]
@@ -381,12 +405,17 @@ def _make(spec: ControllerSpec, model: Model) -> LibraryLaw:
     remedy = "build it again with orthosis plan --library on this model"
     tracking.refuse_other_model(lib.model_sha256, model, params.library, "a plan library", remedy)
     limit = lib.torque_limit_nm if params.torque_limit_nm is None else params.torque_limit_nm
-    return LibraryLaw(lib, limit, params.pick)
+    return LibraryLaw(lib, limit, params.pick, params.plan_on_rig)
 
 
 def _resolve(params: LibraryParams, base: Path) -> LibraryParams:
     path = Path(params.library)
-    return params if path.is_absolute() else replace(params, library=str(base / path))
+    if not path.is_absolute():
+        params = replace(params, library=str(base / path))
+    rig = params.plan_on_rig
+    if rig is not None and ":" not in rig.config and not Path(rig.config).is_absolute():
+        params = replace(params, plan_on_rig=replace(rig, config=str(base / rig.config)))
+    return params
 
 
 KIND = kinds.register(

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, cast
 
+from numpy.typing import NDArray
+
 from orthosis_cli import artefacts
-from orthosis_cli.config import check_choice
+from orthosis_cli.config import check_choice, load
 from orthosis_cli.control.controllers import load_controller, model_mismatch
 from orthosis_cli.errors import RigError
 from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.model import Model
 from orthosis_cli.model.io import load_model
 from orthosis_cli.plots.rig import plot_dataset, plot_run
+from orthosis_cli.resources import resolve
 from orthosis_cli.rig.config import load_rig_configs
 from orthosis_cli.rig.experiments import EXPERIMENTS
 from orthosis_cli.rig.run import RigRunSpec, run_rig
@@ -118,7 +122,16 @@ def run(
         options=bus.options,
     )
     summary = run_rig(
-        m, ctrl, spec, cfg, tr, out, overwrite=overwrite, inputs=(model, controller, config, truth), progress=notify
+        m,
+        ctrl,
+        spec,
+        cfg,
+        tr,
+        out,
+        overwrite=overwrite,
+        inputs=(model, controller, config, truth),
+        progress=notify,
+        planner=_planner(m, ctrl),
     )
     if plot is not None:
         drawn = plot_run(out, m, plot) if experiment == "crouch-to-stand" else plot_dataset(out, plot)
@@ -161,3 +174,24 @@ def _digest(params: Any) -> str:
 
 def _what(faults: list[dict[str, Any]]) -> str:
     return "; ".join(f"{','.join(f['faults']) or 'fault'} at {f['t_s']:.3f} s" for f in faults)
+
+
+Array = NDArray[Any]
+
+
+def _planner(model: Model, controller: Any) -> Callable[[Array], tuple[Any, str]] | None:
+    """The planner of a plan library's ``plan_on_rig`` (its plan config read now, before the rig starts)."""
+    rig_plan = getattr(controller, "plan_on_rig", None)
+    if rig_plan is None:
+        return None
+    from orthosis_cli.plan.config import PlanConfig
+    from orthosis_cli.plan.online import plan_within
+
+    cfg = load(PlanConfig, resolve(rig_plan.config), ())
+    limit = float(controller.torque_limit_nm)
+
+    def planner(x0: Array) -> tuple[Any, str]:
+        done = plan_within(model, cfg, x0, rig_plan.time_limit_s, limit)
+        return done.law, f"planned the measured start at margin level {done.level}"
+
+    return planner

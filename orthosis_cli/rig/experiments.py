@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -34,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli.control.controllers import Controller, SampledLaw, for_start
-from orthosis_cli.errors import RigError
+from orthosis_cli.errors import RigError, SynthesisError
 from orthosis_cli.model import Model
 from orthosis_cli.rig.fixtures import FixtureName
 from orthosis_cli.rig.host import Estimate, Host, Observation
@@ -92,10 +93,36 @@ def _row(host: Host, t: float, obs: Observation, est: Estimate, u: Array, guard:
     }
 
 
-def _pick(host: Host, library: Any, est: Estimate) -> Controller:
-    """A plan library's plan for the measured start (both legs' mean: the fixture couples them), as an event."""
+#: plans the start (6,) it is given: its tracking law and a description (``plan.online``), or raises
+#: :class:`~orthosis_cli.errors.SynthesisError`
+Planner = Callable[[Array], tuple[Controller, str]]
+
+
+def _pick(host: Host, library: Any, est: Estimate, planner: Planner | None = None) -> Controller:
+    """A plan library's plan for the measured start (both legs' mean: the fixture couples them), as an event.
+
+    With a ``planner`` (``library.plan_on_rig``) a start further than its ``beyond_deg`` from every plan's
+    start is planned instead; while it plans, the device stays ready.
+    """
     tick = time.perf_counter()
     start = np.concatenate([est.q.mean(axis=0), np.zeros(3)])
+    rig_plan = getattr(library, "plan_on_rig", None)
+    dist = float(np.asarray(library.distance_deg(start)).reshape(-1)[0])
+    if planner is not None and rig_plan is not None and dist > rig_plan.beyond_deg:
+        knee, hip = math.degrees(start[1]), math.degrees(start[2])
+        host.event(
+            "plan",
+            "planning",
+            f"the nearest plan's start is {dist:.2f} deg from the measured start (knee {knee:.2f}, hip {hip:.2f} "
+            f"deg), beyond {rig_plan.beyond_deg:g} deg: planning it, at most {rig_plan.time_limit_s:g} s",
+        )
+        try:
+            law, how = planner(start)
+        except SynthesisError as exc:
+            host.event("plan", "no-plan", str(exc))
+            raise SynthesisError(f"{exc}; the device was not enabled") from None
+        host.event("plan", "planned", f"{how}, in {time.perf_counter() - tick:.1f} s; the device was ready meanwhile")
+        return law
     law = for_start(library, start)
     how = library.describe(start)
     host.event(
@@ -107,7 +134,9 @@ def _pick(host: Host, library: Any, est: Estimate) -> Controller:
     return law
 
 
-def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink: Any = None) -> HostLog:
+def crouch_to_stand(
+    host: Host, controller: Controller, duration_s: float, sink: Any = None, planner: Planner | None = None
+) -> HostLog:
     """Enable, run the controller on the host's estimates, disable.
 
     The rig config's fault injection (torque offset, commands that stop, an e-stop)
@@ -131,18 +160,26 @@ def crouch_to_stand(host: Host, controller: Controller, duration_s: float, sink:
         How long to run, s from the first command.
     sink : callable, optional
         Receives each period's host row as it is taken (the recorder).
+    planner : callable, optional
+        Plans a start a plan library has no plan near (``library.plan_on_rig``), before the first ENABLE.
     """
     log = HostLog()
     fi = host.cfg.faults
     obs = host.bring_up()
-    t0 = host.t
     est: Estimate | None = None
+    picks = hasattr(controller, "for_start")
+    if picks and planner is not None and getattr(controller, "plan_on_rig", None) is not None:
+        # a plan can take seconds: made before the run's clock starts, then a fresh period to start from
+        est = host.estimate(obs, est)
+        controller = _pick(host, controller, est, planner)
+        picks = False
+        obs = host.wait()
+    t0 = host.t
     stopped = False
     estopped = False
     tail = 0
     first = True
     seen_enabled = False
-    picks = hasattr(controller, "for_start")
     law = SampledLaw(controller, (2,))
     prev: tuple[Array, Array, Array] | None = None
     t_prev = 0.0

@@ -122,6 +122,7 @@ def run_rig(
     overwrite: bool = False,
     inputs: tuple[str | Path | None, ...] = (),
     progress: Callable[[str], None] | None = None,
+    planner: ex.Planner | None = None,
 ) -> dict[str, Any]:
     """Run one experiment on the rig and write its outputs; returns a summary.
 
@@ -151,6 +152,9 @@ def run_rig(
         The input files, for the provenance.
     progress : callable, optional
         Receives a line as the run starts.
+    planner : callable, optional
+        Plans a start a plan library has no plan near, before the device is enabled
+        (:func:`orthosis_cli.rig.experiments.crouch_to_stand`).
 
     Returns
     -------
@@ -159,7 +163,7 @@ def run_rig(
         last state seen, :func:`faults_seen`, the trace's path and, for crouch-to-stand, the metrics.
     """
     with deferred_interrupts() as stop_request:
-        return _run_rig(model, controller, spec, cfg, truth, out, overwrite, inputs, progress, stop_request)
+        return _run_rig(model, controller, spec, cfg, truth, out, overwrite, inputs, progress, stop_request, planner)
 
 
 def _run_rig(
@@ -173,6 +177,7 @@ def _run_rig(
     inputs: tuple[str | Path | None, ...],
     progress: Callable[[str], None] | None,
     stop_request: StopRequest,
+    planner: ex.Planner | None = None,
 ) -> dict[str, Any]:
     if spec.experiment == "crouch-to-stand" and controller is None:
         raise ConfigError("crouch-to-stand: --controller is required")
@@ -241,7 +246,8 @@ def _run_rig(
         instruments = Instruments(truth.effective().instruments, np.random.default_rng(cfg.seed + 3))
         if spec.experiment == "crouch-to-stand":
             assert controller is not None
-            result = ex.crouch_to_stand(host, controller, cfg.experiments.crouch_to_stand.duration_s, host_sink)
+            duration = cfg.experiments.crouch_to_stand.duration_s
+            result = ex.crouch_to_stand(host, controller, duration, host_sink, planner)
         elif spec.experiment == "ankle-load":
             result = ex.ankle_load(host, model, cfg.experiments.ankle_load, instruments=instruments)
         elif spec.experiment == "shank-release":
