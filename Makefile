@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 OUT    ?= results
 ORTHOSIS := $(BIN)/orthosis
 
-.PHONY: all test test-fast lint format reproduce check-docs bench datasets clean venv fuzz soak
+.PHONY: all test test-fast lint format reproduce check-docs bench datasets clean venv fuzz soak plan-held-out
 
 # The designs on the nonlinear plant (synthesize --objective viability): coarse (a 7 x 17 design grid,
 # shorter searches) keeps make reproduce within a few minutes; DESIGN=fine designs on the default
@@ -300,6 +300,27 @@ bench: $(STAMP)
 soak: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/python benchmarks/soak.py --out $(OUT)
+
+# The plan library of the default grid, judged on a sample of the held-out grid (issue 29, docs/plan.md): the
+# savable map of configs/paper/savable.yaml (13 x 33), a plan for each savable start, and on every second knee
+# and every eighth hip point of the held-out grid (12 x 8, no plan's start) the savable map and the library's
+# viability map; prints the fraction of the possible.  About 1.5 h on 2 cores.  Not part of make reproduce.
+HELD_SAMPLE := --set 'grid.knee_deg=[-29.375,-1.875]' --set 'grid.hip_deg=[-19.375,50.625]' \
+  --set grid.knee_points=12 --set grid.hip_points=8
+plan-held-out: $(STAMP)
+	mkdir -p $(OUT)/held_out
+	$(ORTHOSIS) savable --model $(PAPER_MODEL) --config configs/paper/savable.yaml \
+	  --out $(OUT)/held_out/savable_default.h5 --overwrite --json > $(OUT)/held_out/savable_default.json
+	$(ORTHOSIS) plan --model $(PAPER_MODEL) --library $(OUT)/held_out/savable_default.h5 --knee-deg -23.6 --hip-deg 54 \
+	  --config configs/paper/plan.yaml --out $(OUT)/held_out/library.h5 --overwrite --json > $(OUT)/held_out/library.json
+	$(ORTHOSIS) savable --model $(PAPER_MODEL) --config configs/paper/savable.yaml $(HELD_SAMPLE) \
+	  --out $(OUT)/held_out/savable_sample.h5 --overwrite --json > $(OUT)/held_out/savable_sample.json
+	$(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(OUT)/held_out/library.h5 \
+	  --config configs/paper/viability_held_out.yaml $(HELD_SAMPLE) \
+	  --out $(OUT)/held_out/library_sample.h5 --overwrite --json > $(OUT)/held_out/library_sample.json
+	$(BIN)/python -c "import json, sys; from pathlib import Path; from orthosis_cli.report.common import possible; \
+	  d = Path(sys.argv[1]); json.dump(possible(d / 'library_sample.h5', d / 'savable_sample.h5'), sys.stdout, indent=1)" \
+	  $(OUT)/held_out | tee $(OUT)/held_out/possible.json
 
 clean:
 	rm -rf $(OUT) .pytest_cache .mypy_cache .ruff_cache

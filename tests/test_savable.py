@@ -14,8 +14,10 @@ from typer.testing import CliRunner
 from orthosis_cli.cli.app import app
 from orthosis_cli.config import from_mapping
 from orthosis_cli.control.controllers import make_controller, read_spec
+from orthosis_cli.errors import ArtefactError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant
+from orthosis_cli.report.common import possible
 from orthosis_cli.savable.cells import INFEASIBLE_CODE, SAVABLE, UNDECIDED, UNVERIFIED, solve_cell
 from orthosis_cli.savable.config import SavableConfig
 from orthosis_cli.savable.replay import replay
@@ -241,6 +243,26 @@ def test_the_report_gives_each_controller_its_fraction_of_the_possible(paper_dir
         both = int((saved & (smap.outcome.ravel() == 0)).sum())
         assert f"({both} of {n_sav})" in row
         assert row.split("|")[5].strip() == "0"  # no start a controller stands up is called infeasible
+        # the same count as make plan-held-out prints it
+        got = possible(d / f"sav_cmp_{name}.h5", two_cell_map)
+        assert (got["savable"], got["stood_up"]) == (n_sav, both)
+        assert len(got["lost_knee_hip_deg"]) == n_sav - both
+    # a map of another grid is refused, not compared cell by cell
+    other = d / "other_grid.h5"
+    r = _invoke(
+        *vb_args,
+        *GRID,
+        "--set",
+        "grid.hip_deg=[12.0,12.0]",
+        "--controller",
+        str(paper_dir / "mbc.yaml"),
+        "--out",
+        str(other),
+        "--overwrite",
+    )
+    assert r.exit_code == 0, r.output
+    with pytest.raises(ArtefactError, match="not on"):
+        possible(other, two_cell_map)
 
 
 def model_of(paper_dir: Path) -> Model:

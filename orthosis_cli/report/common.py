@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from orthosis_cli.model import actuators
-from orthosis_cli.sim.verdict import Outcome
+from orthosis_cli.sim.verdict import Outcome, SavableOutcome
 
 
 def json_of(out: Path, name: str) -> dict[str, Any] | None:
@@ -80,6 +80,41 @@ def map_fractions(path: Path, limit: float = TORQUE_LIMIT_NM) -> dict[str, float
     viable = m.outcome == Outcome.VIABLE
     within = viable & (m.maps["peak_torque_nm"] <= limit)
     return {"viable": float(viable.mean()), "within": float(within.mean()), "cells": float(viable.size)}
+
+
+def possible(map_path: Path, savable_path: Path, limit: float = TORQUE_LIMIT_NM) -> dict[str, Any]:
+    """A controller's fraction of the possible: of a savable map's savable starts, those its map stands up.
+
+    Parameters
+    ----------
+    map_path : Path
+        The controller's viability map, on the savable map's grid.
+    savable_path : Path
+        The savable map.
+    limit : float
+        The torque limit, N m (:func:`stood_up`).
+    """
+    from orthosis_cli.errors import ArtefactError
+    from orthosis_cli.savable.store import read_savable
+    from orthosis_cli.sim.viability_store import read_map
+
+    saved = stood_up(map_path, limit)
+    grid = read_map(map_path)
+    sav = read_savable(savable_path)
+    savable = sav.outcome == SavableOutcome.SAVABLE
+    same = savable.shape == saved.shape and all(
+        np.allclose(a, b, rtol=0, atol=1e-9) for a, b in ((grid.knee_deg, sav.knee_deg), (grid.hip_deg, sav.hip_deg))
+    )
+    if not same:
+        raise ArtefactError(f"{map_path}: not on {savable_path}'s grid ({saved.shape} against {savable.shape})")
+    lost = np.argwhere(savable & ~saved)
+    return {
+        "savable": int(savable.sum()),
+        "stood_up": int((saved & savable).sum()),
+        "possible": float((saved & savable).sum() / max(1, savable.sum())),
+        "stood_up_not_savable": int((saved & ~savable).sum()),
+        "lost_knee_hip_deg": [[float(sav.knee_deg[j]), float(sav.hip_deg[i])] for i, j in lost],
+    }
 
 
 def dominant_failure(path: Path) -> str:

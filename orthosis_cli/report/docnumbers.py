@@ -268,8 +268,9 @@ class Results:
         """
         import numpy as np
 
-        from orthosis_cli.report.common import map_fractions, stood_up
-        from orthosis_cli.sim.verdict import Outcome, SavableOutcome
+        from orthosis_cli.errors import ArtefactError
+        from orthosis_cli.report.common import map_fractions, possible, stood_up
+        from orthosis_cli.sim.verdict import Outcome
         from orthosis_cli.sim.viability_store import read_map
 
         f = self._file(name)
@@ -277,16 +278,13 @@ class Results:
             fr = map_fractions(f)
             assert fr is not None
             return fr["within"]
-        if stat in ("stands_up", "possible"):
-            saved = stood_up(f)
-            if stat == "stands_up":
-                return float(saved.mean())
-            from orthosis_cli.savable.store import read_savable
-
-            savable = read_savable(self._file("savable.h5")).outcome == SavableOutcome.SAVABLE
-            if savable.shape != saved.shape:
-                raise MarkerError(f"{name}: not on savable.h5's grid ({saved.shape} against {savable.shape})")
-            return float((saved & savable).sum() / savable.sum())
+        if stat == "stands_up":
+            return float(stood_up(f).mean())
+        if stat == "possible":
+            try:
+                return float(possible(f, self._file("savable.h5"))["possible"])
+            except ArtefactError as exc:
+                raise MarkerError(f"{name}: {exc}") from None
         m = read_map(f)
         o = m.outcome
         if stat == "peak_torque":
