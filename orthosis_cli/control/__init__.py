@@ -6,8 +6,8 @@
   (Eq. 16), linear state feedback (Eq. 25), passive; the spec and its reader;
 * :mod:`~orthosis_cli.control.tracking` -- plan and track (``type: track``): a planned stand-up
   followed with time-varying LQR gains, the upright LQR after it;
-* :mod:`~orthosis_cli.control.library` -- a plan library (``type: library``): the plan of the
-  nearest planned start, picked per run;
+* :mod:`~orthosis_cli.control.library` -- a plan library (``type: library``): the plans of the
+  nearest planned starts, blended per run;
 * :mod:`~orthosis_cli.control.recovery` -- Appendix 2's gains recovered inside Eq. 22's rounding, and
   the config of ``recover-gains``;
 * :mod:`~orthosis_cli.control.linearize`, :mod:`~orthosis_cli.control.analysis` -- the closed loop

@@ -1,25 +1,32 @@
-r"""A plan library (``type: library``): track the plan of the nearest planned start from the actual start.
+r"""A plan library (``type: library``): track the plans of the nearest planned starts from the actual start.
 
 A plan is made for one start (``orthosis plan``).  A library holds the plans of many starts
 (``orthosis plan --library SAVABLE.h5``: one per savable cell of a savable map) and, for a run from
-any start, picks the plan whose start is nearest in the metric
+any start, makes its law from them by ``pick``:
+
+* ``blend`` (the default): the plans' starts are triangulated (Delaunay) in knee and hip, deg; a
+  start inside a triangle tracks the blend of the three plans at its corners, every table weighted by
+  the start's barycentric coordinates, so the reference leaves from the run's own knee and hip; a
+  start outside every triangle, or on a plan's own start, tracks that nearest plan alone;
+* ``nearest``: the plan whose start is nearest in the metric
 
 .. math::
 
     d = \sqrt{(\Delta q_2)^2 + (\Delta q_3)^2}\quad\text{(knee and hip, deg)},
 
-the two angles a crouch is given by (the ankle balances, Eq. 21), then tracks it as
+the two angles a crouch is given by (the ankle balances, Eq. 21).  Either is tracked as
 :class:`~orthosis_cli.control.tracking.TrackingLaw` does, time 0 being the start of the run.  Ties
 go to the plan listed first.  Every plan of a library shares its knots, upright gain and torque
 limit.  The choice is made once per run, where the start is known: per cell in ``viability`` and
-``robustness`` (each cell packs the plan it picked into the compiled engine), at the initial state
-in ``simulate``, and from the measured start while the device is ready on the rig.  A controller
-file names the library::
+``robustness`` (each cell packs the law it made into the compiled engine), at the initial state
+in ``simulate``, and from the measured start while the device is ready on the rig (which may also
+plan a start no plan is near: ``plan_on_rig``).  A controller file names the library::
 
     type: library
     library:
       library: library.h5     # relative to this file
       torque_limit_nm: 17.2   # optional: the library's own limit by default
+      pick: blend             # or nearest
 
 and a library artefact itself is a controller too (``--controller library.h5``).
 """
@@ -306,11 +313,10 @@ class LibraryLaw(StaticLaw):
             return self.laws[int(idx[0])]
         lib = self.lib
         x_ref, u_ref, K = (np.tensordot(w, a[idx], axes=1) for a in (lib.x_ref, lib.u_ref, lib.K))
-        law = tracking.TrackingLaw.of(lib.t, x_ref, u_ref, K, lib.K_upright, self.torque_limit_nm)
-        return law
+        return tracking.TrackingLaw.of(lib.t, x_ref, u_ref, K, lib.K_upright, self.torque_limit_nm)
 
     def describe(self, x0: ArrayLike) -> str:
-        """How the law of a run from ``x0`` (6,) is made, in words (the rig's event, simulate's note).
+        """How the law of a run from ``x0`` (6,) is made, in words (the rig's ``plan/picked`` event).
 
         Parameters
         ----------
@@ -321,7 +327,8 @@ class LibraryLaw(StaticLaw):
         idx, w = (a[0] for a in self.weights(x))
         near = f"the plan of the nearest start, {float(self.distance_deg(x)[0]):.2f} deg away"
         if w[0] == 1.0:
-            return near + ("" if self.pick == "nearest" else " (outside the plans' triangles)")
+            outside = self._mesh is not None and int(self._mesh.find_simplex(np.degrees(x[:, 1:3]))[0]) < 0
+            return near + (" (outside the plans' triangles)" if outside else "")
         corners = ", ".join(
             f"({self.lib.starts_deg[i, 1]:.2f}, {self.lib.starts_deg[i, 2]:.2f}) x {wi:.3f}"
             for i, wi in zip(idx, w, strict=True)
