@@ -38,8 +38,10 @@ KEEPS_PARTIAL = {8, 130}
 #: the longest error line that still counts as short: a path (~120 characters in a pytest temp folder), the
 #: key, and an unknown key's closest match and allowed keys (cut at 160 characters)
 MAX_LINE = 400
-#: seconds one example may take before it counts as a hang
-TIMEOUT_S = 15
+#: seconds one example may take before it counts as a hang.  A hang does not end; a slow example does: a
+#: mutated rig config (5000 boot periods, 1000 substeps) takes 5-6 s on an idle machine, and make fuzz on a
+#: loaded one (load 6-8) stopped one such at 15 s.  So the limit is far above any legitimate example
+TIMEOUT_S = 90
 
 STATS: dict[str, list[int]] = {}
 

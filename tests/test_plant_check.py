@@ -140,3 +140,56 @@ def test_a_mass_matrix_too_ill_conditioned_to_integrate_is_refused_with_its_cond
     thin = dataclasses.replace(base, inertial=dataclasses.replace(base.inertial, phi5_kg_m=1e-6, phi6_kg_m2=1e-9))
     with pytest.raises(ModelError, match=r"condition number [\d.e+]+ \(over 1e8\)"):
         Model(thin).check_plant()
+
+
+PAPER = Path(__file__).resolve().parent.parent / "configs" / "paper"
+RIG = PAPER.parent / "rig"
+
+
+def _edited(src: Path, out: Path, edit: dict[str, Any]) -> Path:
+    data = config.parse_yaml(src.read_text())
+    for dotted, value in edit.items():
+        node = data
+        *path, last = dotted.split(".")
+        for k in path:
+            node = node.setdefault(k, {})
+        node[last] = value
+    import yaml
+
+    out.write_text(yaml.safe_dump(data))
+    return out
+
+
+@pytest.mark.parametrize(
+    ("name", "edit", "command"),
+    [
+        ("shank.yaml", {"inertia_kg_m2": 1e308}, "assemble"),
+        ("thigh_torso.yaml", {"trunk_inertia_kg_m2": 329900.0}, "assemble"),
+        ("viability.yaml", {"judging.zmp_supported_mass_kg": 1e308, "duration_s": 0.05}, "viability"),
+        ("truth.yaml", {"legs.right_friction_scale": 1000.0}, "run-rig"),
+    ],
+)
+def test_a_parameter_out_of_range_that_only_combined_files_make_names_the_file_that_gave_it(
+    name: str, edit: dict[str, Any], command: str, tmp_path: Path
+) -> None:
+    """What make fuzz found: these were refused as a "built-in default", naming no file."""
+    src = (RIG if name == "truth.yaml" else PAPER) / name
+    f = _edited(src, tmp_path / name, edit)
+    out = tmp_path / "out.h5"
+    if command == "assemble":
+        parts = {"shank.yaml": "--shank", "thigh_torso.yaml": "--thigh-torso"}
+        others = {"--shank": PAPER / "shank.yaml", "--thigh-torso": PAPER / "thigh_torso.yaml"}
+        others[parts[name]] = f
+        args = ["assemble", "--config", str(PAPER / "assemble.yaml"), "--ankle", str(PAPER / "ankle.yaml")]
+        args += [a for k, v in others.items() for a in (k, str(v))]
+    elif command == "viability":
+        args = ["viability", "--model", str(PAPER / "model.yaml"), "--controller", str(PAPER / "mbc.yaml")]
+        args += ["--config", str(f), "--set", "grid.knee_points=2", "--set", "grid.hip_points=2"]
+    else:
+        args = ["run-rig", "--model", str(PAPER / "model.yaml"), "--controller", str(PAPER / "mbc.yaml")]
+        args += ["-e", "crouch-to-stand", "--truth", str(f), "--set", "trace=none"]
+    res = runner.invoke(app, [*args, "--out", str(out)])
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert res.exit_code == 2 and len(lines) == 1, res.output
+    assert str(f) in lines[0] and "built-in default" not in lines[0], lines[0]
+    assert not out.exists()

@@ -16,7 +16,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from orthosis_cli.errors import OrthosisError
+from orthosis_cli.config import FieldError
+from orthosis_cli.errors import ConfigError, OrthosisError
 
 #: a progress line for stderr
 Notify = Callable[[str], None]
@@ -37,7 +38,9 @@ def naming(where: str | None, *kinds: type[OrthosisError], already: Sequence[str
     """Prefix errors of ``kinds`` raised inside with ``where`` (the input files they are about).
 
     An error found only after the inputs were combined (parts that make no plant, a start with no balance,
-    a config no start survives) names the files that go together.  A message that already names one of
+    a config no start survives) names the files that go together; so does a parameter out of its range that
+    only the combination makes (:class:`~orthosis_cli.config.FieldError`, then a
+    :class:`~orthosis_cli.errors.ConfigError`, exit 2).  A message that already names one of
     ``already`` (default: ``where``), or an option's error (``--seed: ...``), passes unchanged, as does
     everything when ``where`` is None.
 
@@ -57,6 +60,10 @@ def naming(where: str | None, *kinds: type[OrthosisError], already: Sequence[str
         if where is None or text.startswith("--") or any(n in text for n in (already or [where])):
             raise
         raise type(exc)(f"{where}: {text}") from None
+    except FieldError as exc:  # a parameter the files give only once combined (a scaled leg, an assembled Phi)
+        if where is None:
+            raise
+        raise ConfigError(f"{where}: {exc.key}: {exc.message}") from None
 
 
 #: key suffix -> unit, longest first: the units of plain-text summaries come from the keys' names

@@ -11,13 +11,13 @@ from numpy.typing import NDArray
 from orthosis_cli import artefacts
 from orthosis_cli.config import check_choice, load
 from orthosis_cli.control.controllers import load_controller, model_mismatch
-from orthosis_cli.errors import RigError
-from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.errors import ModelError, RigError
+from orthosis_cli.jobs import JobResult, Notify, naming, quiet
 from orthosis_cli.model import Model
 from orthosis_cli.model.io import load_model
 from orthosis_cli.plots.rig import plot_dataset, plot_run
 from orthosis_cli.resources import resolve
-from orthosis_cli.rig.config import load_rig_configs
+from orthosis_cli.rig.config import Truth, load_rig_configs
 from orthosis_cli.rig.experiments import EXPERIMENTS
 from orthosis_cli.rig.run import RigRunSpec, run_rig
 from orthosis_cli.rig.transports import bus_spec
@@ -113,6 +113,7 @@ def run(
     cfg, tr = load_rig_configs(config, truth, sets, seed)
     artefacts.check_outputs(overwrite, out, plot)
     m = load_model(model)
+    check_legs(tr, m, truth)
     ctrl = load_controller(controller, m) if controller is not None else None
     spec = RigRunSpec(
         experiment=cast(Any, experiment),
@@ -195,3 +196,23 @@ def _planner(model: Model, controller: Any) -> Callable[[Array], tuple[Any, str]
         return done.law, f"planned the measured start at margin level {done.level}"
 
     return planner
+
+
+def check_legs(truth: Truth, model: Model, path: Path | None) -> None:
+    """The device's two legs checked for being plants (the right leg's scales, the extra friction), naming the file.
+
+    Parameters
+    ----------
+    truth : Truth
+        The device's ground truth.
+    model : Model
+        The model the device simulates when the truth has none.
+    path : Path, optional
+        The truth file (None: the built-in truth and its ``--set`` overrides).
+    """
+    from orthosis_cli.rig.fixtures import leg_params
+
+    where = f"{path if path is not None else '--set truth'}: legs"
+    with naming(where, ModelError):
+        for params in leg_params(truth, truth.model or model.params):
+            Model(params).check_plant()

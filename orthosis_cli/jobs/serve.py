@@ -97,6 +97,9 @@ def serve(
             model = Model(truth.model)
         else:
             raise ConfigError("rig-serve: --model is required when the truth file has no model section")
+        from orthosis_cli.jobs.run_rig import check_legs
+
+        check_legs(truth, model, truth_path)
         if bus_cfg.interface == "slcan" and interface is None:
             from orthosis_cli.rig.slcan_device import PtyAdapterBus
 

@@ -9,7 +9,8 @@ from pathlib import Path
 from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, model_mismatch, read_spec, spec_to_mapping
-from orthosis_cli.jobs import JobResult, Notify, quiet
+from orthosis_cli.errors import ModelError
+from orthosis_cli.jobs import JobResult, Notify, naming, quiet
 from orthosis_cli.model import Model
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
@@ -79,7 +80,9 @@ def run(
     m = load_model(model, model_sets)
     if mass is not None:  # hypothesis (c) of the ZMP claim: the mass the feet carry, as the model's own assumption
         # set here, not as a --model-set: an error of the model would name a --model-set nobody gave
-        m = Model(replace(m.params, assumptions=replace(m.params.assumptions, supported_mass_kg=mass)))
+        with naming(f"{config if config is not None else '--set'}: judging.zmp_supported_mass_kg", ModelError):
+            m = Model(replace(m.params, assumptions=replace(m.params.assumptions, supported_mass_kg=mass)))
+            m.check_plant()
     spec = read_spec(controller)
     ctl = make_controller(spec, m)
     spec_yaml = dump_yaml(spec_to_mapping(spec))
