@@ -193,3 +193,36 @@ def test_a_parameter_out_of_range_that_only_combined_files_make_names_the_file_t
     assert res.exit_code == 2 and len(lines) == 1, res.output
     assert str(f) in lines[0] and "built-in default" not in lines[0], lines[0]
     assert not out.exists()
+
+
+def test_what_make_fuzz_found_at_factor_20_ends_in_one_short_line(tmp_path: Path) -> None:
+    """Three examples of a make fuzz run: two were internal errors (exit 70), one a 467-character line."""
+    ident = PAPER.parent / "identify"
+    data = PAPER.parent.parent / "datasets"
+    tt = tmp_path / "thigh_torso.yaml"
+    tt.write_text("thigh_length_m: 1.0e+308\n")  # overflowed the regressor: SVD did not converge
+    csv = tmp_path / "lab.csv"
+    rows = (data / "shank_release_lab.csv").read_text().splitlines()
+    rows[120] = "1e308;" + rows[120].split(";", 1)[1]  # a trial label of 309 digits
+    csv.write_text("\n".join(rows) + "\n")
+    cases = [
+        (["identify-thigh-torso", "--data", str(data / "thigh_torso_excitation.h5"), "--config", str(tt)], 2),
+        (
+            [
+                *["identify-shank", "--data", str(csv), "--ankle", str(PAPER / "ankle.yaml")],
+                *["--config", str(ident / "shank_lab_csv.yaml")],
+            ],
+            7,
+        ),
+        (
+            [
+                *["run-rig", "--model", str(PAPER / "model.yaml"), "--controller", str(PAPER / "mbc.yaml")],
+                *["-e", "crouch-to-stand", "--set", "safety.torque_limit_nm=1e308"],
+            ],
+            2,
+        ),
+    ]
+    for args, code in cases:
+        res = runner.invoke(app, [*args, "--out", str(tmp_path / "out.h5")])
+        lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+        assert res.exit_code == code and len(lines) == 1 and len(lines[0]) < 200, res.output

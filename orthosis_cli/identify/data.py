@@ -296,7 +296,8 @@ def read_shank(
                 )
     trials = []
     for name, t, ang, rel, direction in raw:
-        where = f"trial {name}"
+        # a label is the file's text: one of 300 digits (a mangled number) would fill the error line
+        where = f"trial {name if len(str(name)) <= 40 else str(name)[:37] + '...'}"
         if t.shape != ang.shape or t.ndim != 1:
             raise DataError(f"{src}: {where}: t_s {t.shape} and angle_rad {ang.shape} must be 1-D of equal length")
         check_finite(src, f"{where} t_s", t)

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.config import dump_yaml, non_negative, positive, require
+from orthosis_cli.config import dump_yaml, non_negative, positive, require, within
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ThighTorsoData
 from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
@@ -36,6 +36,7 @@ from orthosis_cli.identify.params import ThighTorsoParams
 from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
 from orthosis_cli.model.ankle import smooth_sign
+from orthosis_cli.model.params import LENGTH_RANGE_M
 
 Array = NDArray[Any]
 
@@ -77,7 +78,8 @@ class ThighTorsoIdentConfig:
 
     def __post_init__(self) -> None:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
-        positive(self.thigh_length_m, "thigh_length_m")
+        # the model's link range: a length of 1e308 overflows the regressor (make fuzz: SVD did not converge)
+        within(self.thigh_length_m, "thigh_length_m", *LENGTH_RANGE_M, "m")
         positive(self.gravity_m_per_s2, "gravity_m_per_s2")
         positive(self.sign_smoothing_rad_per_s, "sign_smoothing_rad_per_s")
         non_negative(self.edge_trim_s, "edge_trim_s")

@@ -21,9 +21,9 @@ from pathlib import Path
 from typing import Literal, Optional
 
 from orthosis_cli import limits
-from orthosis_cli.config import FieldError, load, non_negative, positive, require
+from orthosis_cli.config import FieldError, load, non_negative, positive, require, within
 from orthosis_cli.model import actuators
-from orthosis_cli.model.params import ModelParams
+from orthosis_cli.model.params import TORQUE_MAX_NM, ModelParams
 from orthosis_cli.rig.realtime import RealtimeConfig
 
 
@@ -266,7 +266,8 @@ class SafetyLimits:
     hip_deg: tuple[float, float] = (-30.0, 120.0)
 
     def __post_init__(self) -> None:
-        positive(self.torque_limit_nm, "torque_limit_nm")
+        # an actuator's range, not 1e308 (whose square the thermal model overflows: make fuzz found it)
+        within(self.torque_limit_nm, "torque_limit_nm", 1e-3, TORQUE_MAX_NM, "Nm")
         positive(self.continuous_torque_nm, "continuous_torque_nm")
         require(
             self.continuous_torque_nm <= self.torque_limit_nm,
