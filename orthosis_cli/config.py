@@ -342,6 +342,9 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         value = whole(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {_show(value)}")
+        # every count is stored as int64 (HDF5 has no wider integer): 10**30 was exit 70 (make fuzz)
+        if abs(value) >= 2**63:
+            raise ConfigError(f"{where}: expected an integer of at most 18 digits, got {_show(value)}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
@@ -369,10 +372,12 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
     raise TypeError(f"unsupported config type {tp!r}")  # programming error
 
 
-def _show(value: Any) -> str:
+def _show(value: Any, width: int = 60) -> str:
     if isinstance(value, (dict, list)):
         return type(value).__name__
-    return f"{value!r}"
+    text = f"{value!r}"
+    # a 309-digit integer or a pasted paragraph would make the one error line a page
+    return text if len(text) <= width else f"{text[: width - 3]}..."
 
 
 def unknown_key(key: str, names: Sequence[str], width: int = 160) -> str:

@@ -226,3 +226,55 @@ def test_what_make_fuzz_found_at_factor_20_ends_in_one_short_line(tmp_path: Path
         res = runner.invoke(app, [*args, "--out", str(tmp_path / "out.h5")])
         lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
         assert res.exit_code == code and len(lines) == 1 and len(lines[0]) < 200, res.output
+
+
+def test_what_the_third_make_fuzz_run_found_ends_in_one_short_line_naming_the_key(tmp_path: Path) -> None:
+    """A count past int64 (exit 70 writing HDF5), gravity 1e308 (a 424-character line), a gain limit 1e308
+    (exit 70 from infs in the design's bounds): each is now refused with the key, exit 2, nothing written."""
+    tt = tmp_path / "thigh_torso.yaml"
+    tt.write_text("gravity_m_per_s2: 1.0e+308\n")
+    vi = tmp_path / "viability.yaml"
+    vi.write_text("chunk_cells: 1000000000000000000000000000000\n")
+    de = tmp_path / "design.yaml"
+    text = (PAPER / "design_lqr.yaml").read_text()
+    de.write_text(text.replace("linear_p_limit_nm_per_rad: 100.0", "linear_p_limit_nm_per_rad: 1.0e+308"))
+    data = ROOT / "datasets" / "thigh_torso_excitation.h5"
+    cases = [
+        (["identify-thigh-torso", "--data", str(data), "--config", str(tt)], "gravity_m_per_s2"),
+        (
+            ["viability", "--model", str(MODEL), "--controller", str(PAPER / "mbc.yaml"), "--config", str(vi)],
+            "chunk_cells",
+        ),
+        (
+            [
+                *[
+                    "synthesize",
+                    "--model",
+                    str(MODEL),
+                    "--type",
+                    "linear",
+                    "--objective",
+                    "viability",
+                    "--config",
+                    str(de),
+                ]
+            ],
+            "linear_p_limit_nm_per_rad",
+        ),
+    ]
+    for args, key in cases:
+        out = tmp_path / "out.h5"
+        res = runner.invoke(app, [*args, "--out", str(out)])
+        lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+        assert res.exit_code == 2 and len(lines) == 1 and len(lines[0]) < 200, res.output
+        assert key in lines[0] and not out.exists()
+
+
+def test_a_regressor_with_every_column_zero_names_four_of_them_and_counts_the_rest() -> None:
+    import numpy as np
+
+    from orthosis_cli.identify.regression import _weak_terms_hint
+
+    names = [f"term_{i}" for i in range(10)]
+    hint = _weak_terms_hint(np.zeros((50, 10)), names, 1e4)
+    assert hint == " (column(s) term_0, term_1, term_2, term_3 and 6 more are zero)"

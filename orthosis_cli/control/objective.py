@@ -22,12 +22,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from orthosis_cli.config import FieldError, positive
+from orthosis_cli.config import FieldError, positive, within
 
 Array = NDArray[Any]
 
 STABILITY_WEIGHT = 1e9
 GAIN_WEIGHT = 1e6
+#: the range of a gain limit, Nm/rad and Nm s/rad.  Above it a one-milliradian sensor step (or 0.1 rad/s)
+#: asks for 100 Nm, past any orthosis motor; 1e308 overflowed the bounds of the design's parametrisation
+#: (make fuzz: LinAlgError from infs).  The floor only keeps |P| / limit finite: a tiny limit is a legal
+#: way to ask for a search that finds nothing
+P_LIMIT_RANGE_NM_PER_RAD = (1e-9, 1e5)
+D_LIMIT_RANGE_NM_S_PER_RAD = (1e-9, 1e3)
 #: |R| below this counts as on the imaginary axis (keeps J finite)
 _MIN_ABS_REAL = 1e-12
 
@@ -45,8 +51,23 @@ class ObjectiveConfig:
         positive(self.w_real, "w_real")
         if not (self.w_imag >= 0):
             raise FieldError("w_imag", f"must be >= 0, got {self.w_imag!r}")
-        positive(self.p_limit_nm_per_rad, "p_limit_nm_per_rad")
-        positive(self.d_limit_nm_s_per_rad, "d_limit_nm_s_per_rad")
+        check_gain_limits(
+            self.p_limit_nm_per_rad, self.d_limit_nm_s_per_rad, "p_limit_nm_per_rad", "d_limit_nm_s_per_rad"
+        )
+
+
+def check_gain_limits(p_limit: float, d_limit: float, p_key: str, d_key: str) -> None:
+    """Refuse gain limits outside their physical range (``P_LIMIT_RANGE_NM_PER_RAD``, ``D_LIMIT_...``).
+
+    Parameters
+    ----------
+    p_limit, d_limit : float
+        The limits on |P| (Nm/rad) and |D| (Nm s/rad).
+    p_key, d_key : str
+        Their keys in the config, for the error.
+    """
+    within(p_limit, p_key, *P_LIMIT_RANGE_NM_PER_RAD, "Nm/rad")
+    within(d_limit, d_key, *D_LIMIT_RANGE_NM_S_PER_RAD, "Nm s/rad")
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from orthosis_cli import limits
 from orthosis_cli.config import FieldError, positive, require
 from orthosis_cli.control.controllers import ControllerSpec
-from orthosis_cli.control.objective import ObjectiveConfig
+from orthosis_cli.control.objective import ObjectiveConfig, check_gain_limits
 from orthosis_cli.design.cmaes import CMAConfig, Generation, minimise
 from orthosis_cli.design.objective import (
     Criteria,
@@ -189,8 +189,12 @@ class DesignConfig:
         )
         lo, hi = self.mbc_bounds
         require(lo < hi, "mbc_bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
-        positive(self.linear_p_limit_nm_per_rad, "linear_p_limit_nm_per_rad")
-        positive(self.linear_d_limit_nm_s_per_rad, "linear_d_limit_nm_s_per_rad")
+        check_gain_limits(
+            self.linear_p_limit_nm_per_rad,
+            self.linear_d_limit_nm_s_per_rad,
+            "linear_p_limit_nm_per_rad",
+            "linear_d_limit_nm_s_per_rad",
+        )
         positive(self.lqr_range, "lqr_range")
 
     def viability(self, grid: GridConfig | None = None) -> ViabilityConfig:

@@ -111,7 +111,10 @@ def _weak_terms_hint(Y: Array, names: list[str], max_condition: float) -> str:
     norms = np.linalg.norm(Y, axis=0)
     zero = norms <= 1e-9 * max(float(norms.max()), 1e-300)
     if np.any(zero):
-        return f" (column(s) {', '.join(names[i] for i in np.flatnonzero(zero))} are zero)"
+        # at most four named, as below: with every column zero the list alone was 300 characters (make fuzz)
+        listed = [names[i] for i in np.flatnonzero(zero)]
+        more = f" and {len(listed) - 4} more" if len(listed) > 4 else ""
+        return f" (column(s) {', '.join(listed[:4])}{more} are zero)"
     _, ss, vt = np.linalg.svd(Y / norms, full_matrices=False)
     weak = vt[ss < ss[0] / max_condition]
     if weak.size == 0:

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import artefacts
-from orthosis_cli.config import dump_yaml, non_negative, positive, require
+from orthosis_cli.config import dump_yaml, non_negative, positive, require, within
 from orthosis_cli.errors import DataError
 from orthosis_cli.identify.data import ShankData
 from orthosis_cli.identify.lab_csv import CsvColumns, CsvUnits, check_delimiter
@@ -39,6 +39,7 @@ from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
 from orthosis_cli.model.ankle import moment as eq8
 from orthosis_cli.model.ankle import zero_moment_angle
+from orthosis_cli.model.params import GRAVITY_RANGE_M_PER_S2
 
 Array = NDArray[Any]
 
@@ -77,7 +78,7 @@ class ShankIdentConfig:
 
     def __post_init__(self) -> None:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
-        positive(self.gravity_m_per_s2, "gravity_m_per_s2")
+        within(self.gravity_m_per_s2, "gravity_m_per_s2", *GRAVITY_RANGE_M_PER_S2, "m/s^2")
         non_negative(self.trim_after_release_s, "trim_after_release_s")
         non_negative(self.edge_trim_s, "edge_trim_s")
         lo, hi = self.search_quantiles

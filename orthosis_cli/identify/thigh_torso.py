@@ -36,7 +36,7 @@ from orthosis_cli.identify.params import ThighTorsoParams
 from orthosis_cli.identify.regression import Fit, least_squares, physical
 from orthosis_cli.identify.splines import SmoothingSpline
 from orthosis_cli.model.ankle import smooth_sign
-from orthosis_cli.model.params import LENGTH_RANGE_M
+from orthosis_cli.model.params import GRAVITY_RANGE_M_PER_S2, LENGTH_RANGE_M
 
 Array = NDArray[Any]
 
@@ -80,7 +80,8 @@ class ThighTorsoIdentConfig:
         require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
         # the model's link range: a length of 1e308 overflows the regressor (make fuzz: SVD did not converge)
         within(self.thigh_length_m, "thigh_length_m", *LENGTH_RANGE_M, "m")
-        positive(self.gravity_m_per_s2, "gravity_m_per_s2")
+        # the model's range: 1e308 overflows the regressor's gravity columns (make fuzz)
+        within(self.gravity_m_per_s2, "gravity_m_per_s2", *GRAVITY_RANGE_M_PER_S2, "m/s^2")
         positive(self.sign_smoothing_rad_per_s, "sign_smoothing_rad_per_s")
         non_negative(self.edge_trim_s, "edge_trim_s")
         positive(self.max_angle_span_rad, "max_angle_span_rad")

@@ -19,6 +19,8 @@ from orthosis_cli.config import FieldError, finite, non_negative, positive, requ
 # with its key before it reaches the numerics, where it overflows the mass matrix instead.
 #: a link from a toddler's shank to an adult's trunk: m
 LENGTH_RANGE_M = (0.05, 3.0)
+#: from the Moon's 1.6 to twice the Earth's, m/s^2: a centrifuge is not a use of this tool
+GRAVITY_RANGE_M_PER_S2 = (1.0, 20.0)
 #: a first moment m x + M L of Eq. 1 (Phi_1, Phi_3, Phi_5): up to 300 kg on 3 m, kg m
 FIRST_MOMENT_MAX_KG_M = 1000.0
 #: a moment of inertia about a joint (Phi_2, Phi_4, Phi_6): up to 300 kg at 3 m, kg m^2
@@ -196,9 +198,7 @@ class Assumptions:
         require(lo < hi, "balanced_ankle_range_deg", f"expected [low, high] with low < high, got {[lo, hi]}")
         within(lo, "balanced_ankle_range_deg", -90.0, 90.0, "deg")
         within(hi, "balanced_ankle_range_deg", -90.0, 90.0, "deg")
-        positive(self.gravity_m_per_s2, "gravity_m_per_s2")
-        # from the Moon's 1.6 to twice the Earth's: a centrifuge is not a use of this tool
-        within(self.gravity_m_per_s2, "gravity_m_per_s2", 1.0, 20.0, "m/s^2")
+        within(self.gravity_m_per_s2, "gravity_m_per_s2", *GRAVITY_RANGE_M_PER_S2, "m/s^2")
 
     @property
     def supported_mass(self) -> float:
