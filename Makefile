@@ -86,10 +86,12 @@ test-fast: $(STAMP)
 FUZZ ?= 20
 fuzz: $(STAMP)
 	mkdir -p $(OUT)
-	rm -f $(OUT)/fuzz_report.json
+	rm -f $(OUT)/fuzz_report.json $(OUT)/fuzz_running_*.txt
 	ORTHOSIS_FUZZ=$(FUZZ) ORTHOSIS_FUZZ_REPORT=$(abspath $(OUT))/fuzz_report.json \
-	  $(BIN)/python -m pytest -q -n auto -p no:cacheprovider tests/test_fuzz_readers.py tests/test_kill_during_write.py
-	cat $(OUT)/fuzz_report.json
+	  $(BIN)/python -m pytest -q -n auto -p no:cacheprovider tests/test_fuzz_readers.py tests/test_fuzz_sweep.py \
+	  tests/test_kill_during_write.py; rc=$$?; \
+	for f in $(OUT)/fuzz_running_*.txt; do [ -e "$$f" ] && { echo "a worker ended while running ($$f):"; cat "$$f"; }; done; \
+	cat $(OUT)/fuzz_report.json; exit $$rc
 
 lint: $(STAMP)
 	$(BIN)/ruff check orthosis_cli tests benchmarks

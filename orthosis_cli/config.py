@@ -166,7 +166,8 @@ def within(value: float, key: str, lo: float, hi: float, unit: str) -> None:
         The field's unit, for the message.
     """
     ok = bool(math.isfinite(value) and lo <= value <= hi)
-    require(ok, key, f"must be within [{lo:g}, {hi:g}] {unit} (a physical device's range), got {value!r}")
+    shown = f"[{lo:g}, {hi:g}] {unit}".rstrip()
+    require(ok, key, f"must be within {shown} (a physical device's range), got {value!r}")
 
 
 def check_choice(option: str, value: str, choices: Sequence[str]) -> None:

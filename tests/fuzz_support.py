@@ -13,6 +13,7 @@ import faulthandler
 import json
 import os
 import signal
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -262,22 +263,43 @@ class ExampleTimeout(BaseException):
 
 
 @contextlib.contextmanager
-def time_limit(seconds: int = TIMEOUT_S) -> Iterator[None]:
-    """Raise :class:`ExampleTimeout` in the main thread after ``seconds``."""
+def time_limit(seconds: int = TIMEOUT_S, example: str = "") -> Iterator[None]:
+    """Raise :class:`ExampleTimeout` in the main thread after ``seconds``.
+
+    Under ``make fuzz`` the running ``example`` (the command and the mutated file) is written beside the
+    report first, with the stacks if it hangs: a hang in compiled code ends the worker, whose own output
+    pytest-xdist does not show, and the file is then the only record of what hung.
+    """
 
     def _raise(signum: int, frame: Any) -> None:
         raise ExampleTimeout(f"example took more than {seconds} s")
 
+    report = os.environ.get("ORTHOSIS_FUZZ_REPORT")
+    record = Path(report).with_name(f"fuzz_running_{os.getpid()}.txt") if report else None
+    sink = None
+    if record is not None:
+        sink = open(record, "w")  # noqa: SIM115 (closed below, after the dump is cancelled)
+        sink.write(example + "\n")
+        sink.flush()
     old = signal.signal(signal.SIGALRM, _raise)
     signal.alarm(seconds)
     # a hang inside compiled code never returns to Python for the alarm: dump every stack and end the run
-    faulthandler.dump_traceback_later(2 * seconds, exit=True)
+    faulthandler.dump_traceback_later(2 * seconds, exit=True, file=sink if sink is not None else sys.stderr)
     try:
         yield
     finally:
         faulthandler.cancel_dump_traceback_later()
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
+        if sink is not None and record is not None:
+            sink.close()
+            record.unlink()
+
+
+def describe(args: list[str], mutated: Path) -> str:
+    """The command and the mutated text file, for :func:`time_limit`'s record of the running example."""
+    text = mutated.read_text(errors="replace") if mutated.suffix in (".yaml", ".csv") else "(binary)"
+    return f"orthosis {' '.join(args)}\n--- {mutated.name}\n{text[:20000]}"
 
 
 def verdict(res: Any, files: list[Path], out: Path | None) -> str | None:

@@ -372,9 +372,10 @@ def test_a_criterion_2_spread_with_no_physical_draws_names_the_config_and_key(tm
         ],
     )
     assert res.exit_code == 2, res.output
+    # since the sweep of make fuzz, a spread above 100% is refused as the override, before any draw
     assert res.stderr.strip() == (
-        f"error: relative standard error 50000 (criteria.identified.relative_std of {cfg}): fewer than 1 in 50 draws "
-        "is a physical plant (friction >= 0, M > 0); the uncertainty is too wide"
+        f"error: {cfg}: criteria.identified.relative_std: must be within [0, 1] (a physical device's range), "
+        "got 50000.0"
     )
 
 

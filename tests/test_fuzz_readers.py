@@ -24,6 +24,7 @@ from fuzz_support import (
     apply_h5_edits,
     byte_damage,
     damage,
+    describe,
     examples,
     h5_edit,
     load_base,
@@ -79,7 +80,7 @@ def _small_limits() -> Iterator[None]:
 
 
 def _run(reader: str, args: list[str], files: list[Path], out: Path | None) -> None:
-    with time_limit():
+    with time_limit(example=describe(args, files[0])):
         res = runner.invoke(app, args)
     problem = verdict(res, files, out)
     tally(reader, problem)

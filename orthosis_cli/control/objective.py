@@ -56,6 +56,25 @@ class ObjectiveConfig:
         )
 
 
+#: the range of a gain search's box: a gain of 1e4 (Nm/rad or Nm s/rad, or a dimensionless MBC weight)
+#: is past every limit above; 1e308 overflowed the search's sampling (make fuzz: OverflowError)
+GAIN_BOUND_MAX = 1e4
+
+
+def check_gain_bounds(lo: float, hi: float, key: str) -> None:
+    """Refuse a search box ``[lo, hi]`` reaching beyond ``GAIN_BOUND_MAX`` in magnitude.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The box's bounds.
+    key : str
+        Its key in the config, for the error.
+    """
+    within(lo, key, -GAIN_BOUND_MAX, GAIN_BOUND_MAX, "")
+    within(hi, key, -GAIN_BOUND_MAX, GAIN_BOUND_MAX, "")
+
+
 def check_gain_limits(p_limit: float, d_limit: float, p_key: str, d_key: str) -> None:
     """Refuse gain limits outside their physical range (``P_LIMIT_RANGE_NM_PER_RAD``, ``D_LIMIT_...``).
 

@@ -46,7 +46,7 @@ from orthosis_cli.control.multistart import (
     StartTask,
     run_starts,
 )
-from orthosis_cli.control.objective import ObjectiveConfig
+from orthosis_cli.control.objective import ObjectiveConfig, check_gain_bounds
 from orthosis_cli.control.problems import (
     Evaluation,
     IntegralPlacement,
@@ -96,6 +96,7 @@ class PolePlacementConfig:
         limits.guard("starts", self.starts, "starts", f"starts {self.starts}")
         limits.guard("candidates", self.sampling_budget, "sampling_budget", f"sampling_budget {self.sampling_budget}")
         lo, hi = self.bounds
+        check_gain_bounds(lo, hi, "bounds")
         if not lo < hi:
             raise FieldError("bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
         require(

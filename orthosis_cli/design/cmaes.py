@@ -41,7 +41,8 @@ class CMAConfig:
 
     def __post_init__(self) -> None:
         require(self.popsize >= 2, "popsize", f"must be at least 2, got {self.popsize}")
-        require(0 < self.sigma0 <= 2, "sigma0", f"must be in (0, 2] (the box is [-1, 1]), got {self.sigma0}")
+        # below 1e-6 of the [-1, 1] box the search cannot move (5e-324 failed an assertion inside pycma)
+        require(1e-6 <= self.sigma0 <= 2, "sigma0", f"must be in [1e-6, 2] (the box is [-1, 1]), got {self.sigma0}")
         require(self.max_generations >= 1, "max_generations", f"must be at least 1, got {self.max_generations}")
         require(self.max_evaluations >= 1, "max_evaluations", f"must be at least 1, got {self.max_evaluations}")
         require(self.restarts >= 0, "restarts", f"must be >= 0, got {self.restarts}")

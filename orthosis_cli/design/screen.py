@@ -106,6 +106,8 @@ class ScreenConfig:
         Scenario(
             self.duration_s, SCREEN_DT_S, self.plant, self.thresholds, "duration_s", f"{SCREEN_DT_S * 1e3:g} ms steps"
         ).check(step_limit=False)
+        # a standing-up motion of more than an hour is no screen (1e308: exit 70 counting its steps)
+        require(self.duration_s <= 3600.0, "duration_s", f"must be at most 3600 s, got {self.duration_s!r}")
 
     @property
     def initial_conditions(self) -> list[list[float]]:

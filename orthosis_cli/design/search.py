@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from orthosis_cli import limits
 from orthosis_cli.config import FieldError, positive, require
 from orthosis_cli.control.controllers import ControllerSpec
-from orthosis_cli.control.objective import ObjectiveConfig, check_gain_limits
+from orthosis_cli.control.objective import ObjectiveConfig, check_gain_bounds, check_gain_limits
 from orthosis_cli.design.cmaes import CMAConfig, Generation, minimise
 from orthosis_cli.design.objective import (
     Criteria,
@@ -123,6 +123,8 @@ class RobustDesignConfig:
 
     def __post_init__(self) -> None:
         require(self.draws >= 0, "draws", f"must be a non-negative integer, got {self.draws}")
+        # as the robustness run's: a standard error of 100% already draws negative masses
+        require(0.0 <= self.relative_std <= 1.0, "relative_std", f"must be within [0, 1], got {self.relative_std!r}")
         require(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
         positive(self.relative_std, "relative_std")
 
@@ -188,6 +190,7 @@ class DesignConfig:
             f"up to {evals:.3g} candidates (cma and pareto budgets) x {per_candidate:.3g} steps each",
         )
         lo, hi = self.mbc_bounds
+        check_gain_bounds(lo, hi, "mbc_bounds")
         require(lo < hi, "mbc_bounds", f"lower bound must be below the upper bound, got [{lo:g}, {hi:g}]")
         check_gain_limits(
             self.linear_p_limit_nm_per_rad,
@@ -433,7 +436,7 @@ def design_cells(model: Model, cfg: DesignConfig) -> tuple[Array, int | None]:
     X0 = X0[~np.isnan(X0[:, 0])]
     if X0.shape[0] == 0:
         raise ConfigError(
-            f"design grid knee {list(cfg.grid.knee_deg)} deg, hip {list(cfg.grid.hip_deg)} deg: no cell has a "
+            f"grid: knee {list(cfg.grid.knee_deg)} deg, hip {list(cfg.grid.hip_deg)} deg: no cell has a "
             "balanced initial condition (Eq. 21)"
         )
     if not cfg.include_crouch:
@@ -441,7 +444,8 @@ def design_cells(model: Model, cfg: DesignConfig) -> tuple[Array, int | None]:
     xc = initial_states(model, np.array([cfg.crouch_knee_deg]), np.array([cfg.crouch_hip_deg]))
     if np.isnan(xc[0, 0]):
         raise ConfigError(
-            f"design crouch knee {cfg.crouch_knee_deg:g}, hip {cfg.crouch_hip_deg:g} deg has no balanced ankle (Eq. 21)"
+            f"crouch_knee_deg, crouch_hip_deg: the crouch knee {cfg.crouch_knee_deg:g}, hip {cfg.crouch_hip_deg:g} deg "
+            "has no balanced ankle (Eq. 21)"
         )
     return np.vstack([X0, xc]), X0.shape[0]
 

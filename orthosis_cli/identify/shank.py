@@ -77,7 +77,8 @@ class ShankIdentConfig:
     delimiter: str = "auto"
 
     def __post_init__(self) -> None:
-        require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
+        # MATLAB csaps semantics; below 1e-12 the spline's weight (1 - p) / p overflows (5e-324: exit 70)
+        require(1e-12 <= self.smoothing_p <= 1.0, "smoothing_p", "must lie in [1e-12, 1] (MATLAB csaps semantics)")
         within(self.gravity_m_per_s2, "gravity_m_per_s2", *GRAVITY_RANGE_M_PER_S2, "m/s^2")
         non_negative(self.trim_after_release_s, "trim_after_release_s")
         non_negative(self.edge_trim_s, "edge_trim_s")

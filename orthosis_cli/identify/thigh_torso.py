@@ -77,7 +77,8 @@ class ThighTorsoIdentConfig:
     delimiter: str = "auto"
 
     def __post_init__(self) -> None:
-        require(0.0 < self.smoothing_p <= 1.0, "smoothing_p", "must lie in (0, 1] (MATLAB csaps semantics)")
+        # MATLAB csaps semantics; below 1e-12 the spline's weight (1 - p) / p overflows (5e-324: exit 70)
+        require(1e-12 <= self.smoothing_p <= 1.0, "smoothing_p", "must lie in [1e-12, 1] (MATLAB csaps semantics)")
         # the model's link range: a length of 1e308 overflows the regressor (make fuzz: SVD did not converge)
         within(self.thigh_length_m, "thigh_length_m", *LENGTH_RANGE_M, "m")
         # the model's range: 1e308 overflows the regressor's gravity columns (make fuzz)

@@ -206,7 +206,9 @@ def _design(
             cfg = replace(cfg, start=replace(cfg.start, kind="controller", controller=str(start_path)))
         spec = read_spec(start_path)
         weights = _lqr_weights(start_path)
-    with make_executor(workers, dask, threads=True) as ex:
+    # a crouch or grid with no balance on this model: the line names the config with its keys
+    named = naming(str(config) if config is not None else None, ConfigError, SynthesisError)
+    with make_executor(workers, dask, threads=True) as ex, named:
         res = design(m, kind, cfg, seed=seed, executor=ex, progress=progress, start=spec, start_weights=weights)
     write_design(res, out_p, yaml_p, [model, config, start_path], overwrite)
     if plot is not None:

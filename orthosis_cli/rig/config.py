@@ -296,11 +296,14 @@ class HostConfig:
 
     def __post_init__(self) -> None:
         require(0.0 < self.complementary_alpha < 1.0, "complementary_alpha", "must be in (0, 1)")
-        non_negative(self.calibration_s, "calibration_s")
+        # the rest measurement before enabling: past a minute a child does not stay still (1e308: exit 70)
+        within(self.calibration_s, "calibration_s", 0.0, 60.0, "s")
         positive(self.guard_accel_threshold_rad_per_s2, "guard_accel_threshold_rad_per_s2")
         _fraction(self.guard_scale, "guard_scale")
         non_negative(self.guard_duration_s, "guard_duration_s")
-        positive(self.response_timeout_s, "response_timeout_s")
+        # a wait for a silent device: past a minute it is a hang to the user (a mutated 1e308 with a fault that
+        # silences the device hung a make fuzz worker)
+        within(self.response_timeout_s, "response_timeout_s", 1e-3, 60.0, "s")
 
 
 @dataclass(frozen=True)
@@ -453,10 +456,12 @@ class RigConfig:
 
     def __post_init__(self) -> None:
         positive(self.control_rate_hz, "control_rate_hz")
+        # below 1 Hz no balance controller (5e-324: exit 70); a rate too high is the sample limit's to refuse
+        require(self.control_rate_hz >= 1.0, "control_rate_hz", f"must be at least 1 Hz, got {self.control_rate_hz!r}")
         require(self.substeps >= 1, "substeps", "must be >= 1")
         require(self.watchdog_periods >= 1, "watchdog_periods", "must be >= 1")
         require(self.fault_reaction_periods >= 0, "fault_reaction_periods", "must be >= 0")
-        positive(self.host_timeout_s, "host_timeout_s")
+        within(self.host_timeout_s, "host_timeout_s", 1e-3, 60.0, "s")  # as host.response_timeout_s
         require(self.boot_periods >= 0, "boot_periods", "must be >= 0")
         require(self.e2e_max_consecutive_errors >= 1, "e2e_max_consecutive_errors", "must be >= 1")
         if not 1 <= self.e2e_max_delta_counter <= 14:

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orthosis_cli.config import FieldError, non_negative, positive, require
+from orthosis_cli.config import FieldError, non_negative, positive, require, within
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model, actuators
@@ -111,7 +111,8 @@ class IdentifiedCriterion:
 
     def __post_init__(self) -> None:
         require(self.draws >= 1, "draws", f"must be at least 1, got {self.draws}")
-        non_negative(self.relative_std, "relative_std")
+        # a standard error of 100% already draws negative masses: a model, not a plant (1e308: exit 2 unnamed)
+        within(self.relative_std, "relative_std", 0.0, 1.0, "")
 
 
 @dataclass(frozen=True)

@@ -98,6 +98,9 @@ class IntegratorSettings:
         positive(self.rtol, "rtol")
         positive(self.atol, "atol")
         positive(self.sample_rate_hz, "sample_rate_hz")
+        # the rig's sensors sample at 1 kHz: below 1 Hz a motion is a handful of samples (5e-324: exit 70);
+        # a rate too high is the sample limit's to refuse
+        require(self.sample_rate_hz >= 1.0, "sample_rate_hz", f"must be at least 1 Hz, got {self.sample_rate_hz!r}")
         if self.method == "rk4":
             per_sample = 1.0 / (self.sample_rate_hz * self.dt_s)
             limits.guard(
