@@ -593,7 +593,10 @@ def load(
     data = read_yaml(path) if path is not None else {}
     data = {k: v for k, v in data.items() if k not in ignore}
     data = apply_overrides(data, overrides, source)
-    return from_mapping(cls, data, source)
+    # a bad value that --set gave is the override's, not the file's (the file holds another value there);
+    # a prefixed option's keys are not the schema's, and those keep naming the file
+    blame = overrides if path is not None and not shown_prefix else ()
+    return from_mapping(cls, data, source, overrides=blame, option=option)
 
 
 def to_mapping(obj: Any) -> Any:

@@ -327,7 +327,7 @@ def test_a_link_length_that_overflows_eq11_is_a_config_error_not_an_internal_one
     assert res.exit_code == 2, res.output
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and "links.shank_length_m" in lines[0]
-    assert lines[0].startswith(f"error: {paper / 'assemble.yaml'}: ")
+    assert lines[0].startswith("error: --set links.shank_length_m=1e308: ")  # the override's value, not the file's
     assert "a physical device's range" in lines[0]
     assert not (tmp_path / "m.yaml").exists()
 
@@ -374,7 +374,7 @@ def test_a_criterion_2_spread_with_no_physical_draws_names_the_config_and_key(tm
     assert res.exit_code == 2, res.output
     # since the sweep of make fuzz, a spread above 100% is refused as the override, before any draw
     assert res.stderr.strip() == (
-        f"error: {cfg}: criteria.identified.relative_std: must be within [0, 1] (a physical device's range), "
+        "error: --set criteria.identified.relative_std=50000: must be within [0, 1] (a physical device's range), "
         "got 50000.0"
     )
 
@@ -391,3 +391,21 @@ def test_a_start_with_no_balanced_ankle_names_the_model_and_the_config(tmp_path:
     assert res.exit_code == 5, res.output
     line = res.stderr.strip()
     assert line.startswith(f"error: {paper_dir / 'model.yaml'} with {cfg}: no balanced ankle angle within [-30, 0] deg")
+
+
+def test_a_bad_value_given_by_set_names_the_override_not_the_config_file_that_holds_another(
+    tmp_path: Path, paper_dir: Path
+) -> None:
+    # the line named simulate.yaml, whose duration_s is 5.0: a user would look for the error in the wrong place
+    args = ["simulate", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+    args += ["--config", str(paper_dir / "simulate.yaml"), "--set", "duration_s=-1", "--out", str(tmp_path / "s.h5")]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert res.stderr.strip() == "error: --set duration_s=-1: must be a positive number, got -1.0"
+    # a bad value in the file itself still names the file
+    cfg = tmp_path / "simulate.yaml"
+    cfg.write_text((paper_dir / "simulate.yaml").read_text().replace("duration_s: 5.0", "duration_s: -1"))
+    res = runner.invoke(app, [*args[:5], "--config", str(cfg), "--out", str(tmp_path / "s.h5")])
+    assert (
+        res.exit_code == 2 and res.stderr.strip() == f"error: {cfg}: duration_s: must be a positive number, got -1.0"
+    ), res.output

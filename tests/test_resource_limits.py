@@ -56,10 +56,10 @@ def _sim(paper: Path, out: Path, *sets: str) -> object:
 
 
 @pytest.mark.parametrize("dt", ["1e-300", "5e-324"])
-def test_a_step_of_1e_300_s_is_refused_naming_the_file_key_and_limit(paper_dir: Path, tmp_path: Path, dt: str) -> None:
+def test_a_step_of_1e_300_s_is_refused_naming_the_override_and_limit(paper_dir: Path, tmp_path: Path, dt: str) -> None:
     out = tmp_path / "t.h5"
     line = _refusal(_sim(paper_dir, out, f"integrator.dt_s={dt}"), "ORTHOSIS_LIMIT_STEPS")
-    assert "simulate.yaml: integrator.dt_s" in line
+    assert f"--set integrator.dt_s={dt}: " in line  # the value is the override's, not simulate.yaml's
     assert "integration steps" in line
     assert not out.exists()
 
@@ -90,7 +90,7 @@ def test_a_1e5_by_1e5_viability_grid_is_refused_with_its_cell_count(paper_dir: P
         str(out),
     )
     line = _refusal(res, "ORTHOSIS_LIMIT_CELLS")
-    assert "viability.yaml: grid.knee_points" in line and "1e+10 grid cells" in line
+    assert "--set grid.knee_points=100000: " in line and "1e+10 grid cells" in line
     assert not out.exists()
 
 
@@ -112,7 +112,7 @@ def test_1e9_synthesis_starts_are_refused(paper_dir: Path, tmp_path: Path) -> No
         str(out),
     )
     line = _refusal(res, "ORTHOSIS_LIMIT_STARTS")
-    assert "synthesize_mbc.yaml: starts" in line and "1e+09 synthesis starts" in line
+    assert "--set starts=1000000000: " in line and "1e+09 synthesis starts" in line
     assert not out.exists()
 
 
@@ -167,9 +167,14 @@ def test_the_whole_job_is_bounded_as_well_as_each_trajectory() -> None:
 @pytest.mark.parametrize(
     ("sets", "env", "key"),
     [
-        (["cma.popsize=1000000000"], "ORTHOSIS_LIMIT_CANDIDATES", "cma.popsize"),
-        (["cma.restarts=5000"], "ORTHOSIS_LIMIT_CANDIDATES", "cma.popsize"),
-        (["cma.max_generations=1000000000000", "cma.max_evaluations=1000000000000"], "ORTHOSIS_LIMIT_WORK", "cma"),
+        # the override is named when it set the key the guard names; a key only the combination breaks names the file
+        (["cma.popsize=1000000000"], "ORTHOSIS_LIMIT_CANDIDATES", "--set cma.popsize=1000000000: "),
+        (["cma.restarts=5000"], "ORTHOSIS_LIMIT_CANDIDATES", "design_mbc.yaml: cma.popsize: "),
+        (
+            ["cma.max_generations=1000000000000", "cma.max_evaluations=1000000000000"],
+            "ORTHOSIS_LIMIT_WORK",
+            "design_mbc.yaml: cma: ",
+        ),
     ],
 )
 def test_a_design_search_too_big_to_run_is_refused_naming_the_cma_key(
@@ -179,7 +184,7 @@ def test_a_design_search_too_big_to_run_is_refused_naming_the_cma_key(
     args = ["synthesize", "--model", str(paper_dir / "model.yaml"), "--type", "mbc", "--objective", "viability"]
     args += ["--config", str(paper_dir / "design_mbc.yaml"), *(a for kv in sets for a in ("--set", kv))]
     line = _refusal(_run(*args, "--out", str(out)), env)
-    assert f"design_mbc.yaml: {key}:" in line
+    assert key in line
     assert not out.exists()
 
 
