@@ -151,6 +151,8 @@ def test_screened_selection_without_a_passing_start_says_what_the_starts_did() -
         ({"screen": {"knee_deg": [-23.6, 0.0]}}, "screen.hip_deg: must pair with knee_deg"),
         ({"screen": {"accept": ["upright"]}}, "screen.accept: expected outcomes among viable"),
         ({"screen": {"duration_s": 0.0005}}, "screen.duration_s: must be a whole number of 1 ms steps"),
+        # make fuzz's sweep: 1e308 overflowed the step count (exit 70)
+        ({"screen": {"duration_s": 1e308}}, "screen.duration_s: must be at most 3600 s"),
         (
             {"selection": "lowest-J-screened", "screen": {"enabled": False}},
             "selection: lowest-J-screened (the default) needs",

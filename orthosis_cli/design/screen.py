@@ -103,11 +103,11 @@ class ScreenConfig:
             )
         if self.max_peak_torque_nm is not None:
             positive(self.max_peak_torque_nm, "max_peak_torque_nm")
+        # a standing-up motion of more than an hour is no screen (1e308 overflowed the step count below: exit 70)
+        require(self.duration_s <= 3600.0, "duration_s", f"must be at most 3600 s, got {self.duration_s!r}")
         Scenario(
             self.duration_s, SCREEN_DT_S, self.plant, self.thresholds, "duration_s", f"{SCREEN_DT_S * 1e3:g} ms steps"
         ).check(step_limit=False)
-        # a standing-up motion of more than an hour is no screen (1e308: exit 70 counting its steps)
-        require(self.duration_s <= 3600.0, "duration_s", f"must be at most 3600 s, got {self.duration_s!r}")
 
     @property
     def initial_conditions(self) -> list[list[float]]:
