@@ -71,6 +71,26 @@ def write_report() -> None:
     STATS.clear()  # a module's teardown reports its own examples once
 
 
+#: small limits: a mutation that multiplies a horizon or a grid by 1e3 is still refused or quick
+SMALL_LIMITS = {"ORTHOSIS_LIMIT_WORK": "2e7", "ORTHOSIS_LIMIT_STEPS": "2e5", "ORTHOSIS_LIMIT_SAMPLES": "2e5"}
+
+
+@contextlib.contextmanager
+def small_limits() -> Iterator[None]:
+    """:data:`SMALL_LIMITS` in the environment for a fuzz module's examples; its tallies reported at the end."""
+    old = {k: os.environ.get(k) for k in SMALL_LIMITS}
+    os.environ.update(SMALL_LIMITS)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        write_report()
+
+
 SPECIALS: list[Any] = [
     float("nan"),
     float("inf"),

@@ -9,7 +9,6 @@ with a readable output, or in a documented exit code with one short line naming 
 
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator
@@ -29,10 +28,10 @@ from fuzz_support import (
     h5_edit,
     load_base,
     mutated_yaml,
+    small_limits,
     tally,
     time_limit,
     verdict,
-    write_report,
 )
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
@@ -62,21 +61,10 @@ def fuzz(n: int) -> settings:
     )
 
 
-#: small limits: a mutation that multiplies a horizon or a grid by 1e3 is still refused or quick
-SMALL_LIMITS = {"ORTHOSIS_LIMIT_WORK": "2e7", "ORTHOSIS_LIMIT_STEPS": "2e5", "ORTHOSIS_LIMIT_SAMPLES": "2e5"}
-
-
 @pytest.fixture(scope="module", autouse=True)
 def _small_limits() -> Iterator[None]:
-    old = {k: os.environ.get(k) for k in SMALL_LIMITS}
-    os.environ.update(SMALL_LIMITS)
-    yield
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
-    write_report()
+    with small_limits():
+        yield
 
 
 def _run(reader: str, args: list[str], files: list[Path], out: Path | None) -> None:

@@ -11,7 +11,6 @@ together.  It runs under ``make fuzz`` only: about 2,200 commands, too many for 
 from __future__ import annotations
 
 import copy
-import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator
@@ -20,13 +19,12 @@ from typing import Any
 
 import pytest
 import yaml
-from fuzz_support import FACTOR, PAPER, describe, load_base, tally, time_limit, verdict, write_report
+from fuzz_support import FACTOR, PAPER, describe, load_base, small_limits, tally, time_limit, verdict
 from test_fuzz_readers import (
     DATA,
     IDENT,
     INPUTS,
     NO_OUTPUT,
-    SMALL_LIMITS,
     TINY_DESIGN,
     YAML_OUTPUT,
     YAML_READERS,
@@ -110,15 +108,8 @@ def _set(tree: Any, path: tuple[Any, ...], value: Any) -> Any:
 
 @pytest.fixture(scope="module", autouse=True)
 def _small_limits() -> Iterator[None]:
-    old = {k: os.environ.get(k) for k in SMALL_LIMITS}
-    os.environ.update(SMALL_LIMITS)
-    yield
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
-    write_report()
+    with small_limits():
+        yield
 
 
 def test_the_sweep_covers_every_number_of_the_readers_files() -> None:
