@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import limits
-from orthosis_cli.config import FieldError, positive, require
+from orthosis_cli.config import FieldError, positive, require, within
 from orthosis_cli.control.controllers import ControllerSpec
 from orthosis_cli.control.objective import ObjectiveConfig, check_gain_bounds, check_gain_limits
 from orthosis_cli.design.cmaes import CMAConfig, Generation, minimise
@@ -123,10 +123,10 @@ class RobustDesignConfig:
 
     def __post_init__(self) -> None:
         require(self.draws >= 0, "draws", f"must be a non-negative integer, got {self.draws}")
-        # as the robustness run's: a standard error of 100% already draws negative masses
-        require(0.0 <= self.relative_std <= 1.0, "relative_std", f"must be within [0, 1], got {self.relative_std!r}")
         require(self.seed >= 0, "seed", f"must be a non-negative integer, got {self.seed}")
         positive(self.relative_std, "relative_std")
+        # as the robustness run's criterion 2: a standard error of 100% already draws negative masses
+        within(self.relative_std, "relative_std", 0.0, 1.0, "")
 
 
 @dataclass(frozen=True)
