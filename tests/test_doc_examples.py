@@ -176,6 +176,9 @@ def test_the_quick_start_is_two_make_targets_that_create_the_venv_themselves() -
     assert [line.split("#")[0].strip() for line in block.strip().splitlines()] == ["make reproduce", "make test"]
     assert "`make venv` does only that step" in " ".join(quick.split())
     makefile = (ROOT / "Makefile").read_text()
-    for target in ("reproduce", "test", "venv"):
+    for target in ("test", "venv"):
         assert re.search(rf"^{target}: \$\(STAMP\)", makefile, re.M), target
+    # make reproduce's results depend on the code stamp, which is made after the venv (and its manifest.mk on it)
+    assert re.search(r"^\$\(D\): \$\(CODE\) \| \$\(STAMP\)$", makefile, re.M)
+    assert re.search(r"^\$\(OUT\)/manifest\.mk: configs/paper/reproduce\.yaml \$\(D\)$", makefile, re.M)
     assert re.search(r"^\$\(STAMP\):.*\n\t\$\(PYTHON\) -m venv \$\(VENV\)", makefile, re.M)

@@ -146,14 +146,14 @@ def test_one_result_quoted_twice_must_be_quoted_alike(tmp_path: Path) -> None:
 
 
 def _reproduce_outputs() -> list[re.Pattern[str]]:
-    """The results files the Makefile's reproduce recipe writes, loop variables as wildcards."""
+    """The results files of make reproduce's targets ($(OUT)/...), stems and variables as wildcards."""
     makefile = (ROOT / "Makefile").read_text()
-    recipe = makefile.split("\nreproduce:", 1)[1].split("\n\n", 1)[0]
-    names = set(re.findall(r"\$\(OUT\)/([\w${}().-]+\.(?:json|h5))", recipe))
-    assert len(names) > 40, "the reproduce recipe could not be read"
+    rules = makefile.split("\nreproduce:", 1)[1].split("\nRESULTS =", 1)[0]
+    names = set(re.findall(r"\$\(OUT\)/([\w%*$().-]+\.(?:json|h5))", rules))
+    assert len(names) > 40, "the reproduce targets could not be read"
     pats = []
     for n in names:
-        parts = re.split(r"\$\$\{\w+\}|\$\$\w+|\$\(\w\)", n)
+        parts = re.split(r"%|\$\*|\$\(\d\)", n)
         pats.append(re.compile(r"[\w.]+".join(re.escape(p) for p in parts)))
     return pats
 
@@ -205,7 +205,10 @@ def test_the_readme_and_the_synthesis_doc_quote_the_synthesis_of_make_reproduce(
 
 def test_make_reproduce_ends_with_the_check() -> None:
     makefile = (ROOT / "Makefile").read_text()
-    recipe = makefile.split("\nreproduce:", 1)[1].split("\n\n", 1)[0]
-    assert recipe.rstrip().splitlines()[-1].strip() == "$(CHECK_DOCS)"
+    assert re.search(r"^reproduce: \$\(OUT\)/REPORT\.md \$\(DOCS_CHECKED\)$", makefile, re.M)
+    assert re.search(
+        r"^\$\(OUT\)/\.docs-checked: \$\(OUT\)/REPORT\.md README\.md .*\n\t\$\(CHECK_DOCS\)\n", makefile, re.M
+    )
     assert re.search(r"^CHECK_DOCS = \$\(BIN\)/python -m orthosis_cli\.report\.docnumbers \$\(OUT\)", makefile, re.M)
+    assert re.search(r"^DOCS_CHECKED := \$\(OUT\)/\.docs-checked$", makefile, re.M)
     assert re.search(r"^check-docs: \$\(STAMP\)\n\t\$\(CHECK_DOCS\)", makefile, re.M)

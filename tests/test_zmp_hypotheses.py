@@ -19,9 +19,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_the_makefile_and_the_report_take_the_hypotheses_from_the_results_manifest() -> None:
     text = (ROOT / "Makefile").read_text()
-    # the Makefile keeps no list of its own: it asks the manifest for the names and each one's options
-    assert re.search(r"^ZMP_HYP = \$\(shell \$\(MANIFEST\) zmp\)$", text, re.M)
-    assert "$(shell $(MANIFEST) zmp-sets $(h))" in text and "ZMP_SETS_" not in text
+    # the Makefile keeps no list of its own: its manifest.mk asks the manifest for the names and each one's options
+    assert 'echo "ZMP_HYP := $$($(MANIFEST) zmp)"' in text
+    assert 'echo "ZMP_SETS_$$h := $$($(MANIFEST) zmp-sets $$h)"' in text
+    assert "$(ZMP_SETS_$*)" in text and not re.search(r"^ZMP_(HYP|SETS_\w+) *:?=", text, re.M)
     hyps = manifest.load().hypotheses()
     assert list(hyps) == ["base", "a", "b", "c", "d", "e1", "e2", "ac", "bc"]
     assert manifest.main(["zmp-sets", "ac"]) == 0

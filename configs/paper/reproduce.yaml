@@ -3,9 +3,22 @@
 # (python -m orthosis_cli.report.manifest LIST) and copies it into the results folder as manifest.yaml,
 # which `orthosis report` reads: neither keeps its own list.
 kind: orthosis/reproduce-manifest
-# every controller on the shipped model: maps on the default and held-out grids (cmp_NAME_grid.h5,
-# cmp_NAME_held.h5), the crouch (cmp_NAME_sim), J (cmp_NAME_analyze), robustness (rob_NAME) and the
-# savable grid's map (sav_cmp_NAME.h5); NAME.yaml in the results folder is the controller
+# the results of each name below, as file stems (the .h5, .json and .png beside each other): the Makefile's
+# targets (tests/test_reproduce_makefile.py keeps them equal) and what the report reads
+files:
+  grid: cmp_{name}_grid             # viability on the default grid (configs/paper/viability.yaml)
+  held: cmp_{name}_held             # viability on the held-out grid
+  sim: cmp_{name}_sim               # the crouch of Sect. 4.1
+  analyze: cmp_{name}_analyze       # J and the linearised loop
+  robustness: rob_{name}            # the robustness benchmark, with its robust viability map
+  savable_grid: sav_cmp_{name}      # viability on the savable map's grid (the fraction of the possible)
+  variant_sim: var_{plant}_{name}_sim           # plant: foot or nofoot (the foot spring off)
+  variant_grid: var_{plant}_{name}_grid
+  variant_robustness: var_{plant}_{name}_rob    # with the foot only
+  variant_analyze: var_{plant}_{name}_analyze
+  variant_rig: var_rig_{name}                   # the paper's MBC and the integral MBC on the rig, 5 s
+  zmp_map: zmp_{hypothesis}_{controller}        # controller: the paper's mbc or lqr
+# every controller on the shipped model (the files above); NAME.yaml in the results folder is the controller
 compared:
   - {name: paper_mbc, structure: MBC, label: "paper's gains (Eq. 22)"}
   - {name: synth_mbc, structure: MBC, label: "pole placement, screened"}
@@ -14,15 +27,15 @@ compared:
   - {name: synth_lqr, structure: LQR structure, label: "pole placement, screened"}
   - {name: design_lqr, structure: LQR structure, label: "viability design (P, D)"}
   - {name: plan_track, structure: plan and track, label: "plan library: the nearest savable starts' plans blended, TVLQR"}
-# Sect. 6's future-work controllers with and without the foot spring (var_foot_NAME_*, var_nofoot_NAME_*);
-# shipped: the controller is configs/paper/NAME.yaml (the others are compared controllers already there)
+# Sect. 6's future-work controllers with and without the foot spring (the variant_* files); shipped: the
+# controller is configs/paper/NAME.yaml (the others are compared controllers already there)
 variants:
   - {name: paper_mbc, label: "MBC, paper's gains (Eq. 22)"}
   - {name: paper_lqr, label: "LQR, paper's gains (Eq. 25)"}
   - {name: mbc_integral, label: "MBC + integral action", shipped: true}
   - {name: lqr_integral, label: "LQR + integral action", shipped: true}
   - {name: mbc_third, label: "MBC + third condition", shipped: true}
-# Sect. 4.2's ZMP claim: viability options, none a default (docs/zmp_hypotheses.md); maps zmp_NAME_mbc.h5, zmp_NAME_lqr.h5
+# Sect. 4.2's ZMP claim: viability options, none a default (docs/zmp_hypotheses.md); maps zmp_map above
 zmp_hypotheses:
   - {name: base, what: "defaults (every failure judged over 5 s, the pendulum's 10.47 kg)", sets: []}
   - {name: a, what: "(a) a cell stops at its first failure", sets: [judging.stop_at_first_failure=true]}

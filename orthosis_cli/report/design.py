@@ -11,16 +11,16 @@ from orthosis_cli.report.common import TORQUE_LIMIT_NM, dominant_failure, json_o
 def section_design(out: Path) -> list[str]:
     """The viability designs against the paper's gains and pole placement's (`synthesize --objective viability`).
 
-    One row per compared controller (``cmp_*_grid.h5``, ``cmp_*_held.h5``, ``cmp_*_sim.json``,
-    ``cmp_*_analyze.json``) and a paragraph per design (``design_mbc.json``, ``design_lqr.json``).
-    Empty when the folder has no ``cmp_design_mbc_grid.json``.
+    One row per compared controller (the manifest's ``grid``, ``held``, ``sim`` and ``analyze`` files)
+    and a paragraph per design (``design_mbc.json``, ``design_lqr.json``).  Empty when the folder has
+    no ``grid`` map of ``design_mbc``.
 
     Parameters
     ----------
     out : Path
         The results folder.
     """
-    if not (out / "cmp_design_mbc_grid.json").exists():
+    if not manifest.load(out).path(out, "grid", ".json", name="design_mbc").exists():
         return []
     lines = [
         "",
@@ -36,12 +36,13 @@ def section_design(out: Path) -> list[str]:
         "| peak torque, crouch | settling (2 deg), crouch | J (Eq. 18) | linearised loop |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for structure, rows in manifest.load(out).by_structure().items():
+    m = manifest.load(out)
+    for structure, rows in m.by_structure().items():
         for name, label in rows:
-            g = map_fractions(out / f"cmp_{name}_grid.h5")
-            h = map_fractions(out / f"cmp_{name}_held.h5")
-            sim = json_of(out, f"cmp_{name}_sim")
-            ana = json_of(out, f"cmp_{name}_analyze")
+            g = map_fractions(m.path(out, "grid", name=name))
+            h = map_fractions(m.path(out, "held", name=name))
+            sim = json_of(out, m.path(out, "sim", name=name).stem)
+            ana = json_of(out, m.path(out, "analyze", name=name).stem)
             if g is None or h is None or sim is None or ana is None:
                 continue
             lines.append(
@@ -102,7 +103,7 @@ def section_design(out: Path) -> list[str]:
 def stand_up_figure(out: Path) -> Path | None:
     """Plan and track's crouch-to-stand beside the paper MBC's from the same start (Sect. 4.1's crouch).
 
-    Reads ``cmp_plan_track_sim.h5`` and ``cmp_paper_mbc_sim.h5`` and writes ``plan_track_vs_mbc.png``;
+    Reads the ``sim`` runs of ``plan_track`` and ``paper_mbc`` and writes ``plan_track_vs_mbc.png``;
     None when either run is missing.
 
     Parameters
@@ -110,7 +111,8 @@ def stand_up_figure(out: Path) -> Path | None:
     out : Path
         The results folder.
     """
-    a, b = out / "cmp_plan_track_sim.h5", out / "cmp_paper_mbc_sim.h5"
+    m = manifest.load(out)
+    a, b = m.path(out, "sim", name="plan_track"), m.path(out, "sim", name="paper_mbc")
     if not (a.exists() and b.exists()):
         return None
     from orthosis_cli.plots.sim import trajectory_figure

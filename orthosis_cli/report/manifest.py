@@ -1,12 +1,16 @@
 """The results manifest: what ``make reproduce`` compares, under which names (``configs/paper/reproduce.yaml``).
 
-The Makefile takes its lists from it (``python -m orthosis_cli.report.manifest compared``) and copies it
-into the results folder as ``manifest.yaml``; the report reads that copy (or the shipped file when a
-results folder has none).  So a controller added to the comparison is added in one place.
+The Makefile takes its lists from it (``$(OUT)/manifest.mk``, written by ``python -m
+orthosis_cli.report.manifest LIST``) and copies it into the results folder as ``manifest.yaml``; the report
+reads that copy (or the shipped file when a results folder has none), both the lists and the file names
+of each compared controller's results (``files``), which are the Makefile's targets
+(``tests/test_reproduce_makefile.py`` keeps the two equal).  So a controller added to the comparison is
+added in one place, and a result the report reads is one the Makefile makes.
 """
 
 from __future__ import annotations
 
+import string
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -49,10 +53,61 @@ class Hypothesis:
     sets: tuple[str, ...] = ()
 
 
+#: the fields of each ``files`` pattern: a compared controller's results have its name, a variant's also
+#: the plant, a ZMP hypothesis's map the hypothesis and the paper controller
+PLACEHOLDERS = {
+    "grid": ("name",),
+    "held": ("name",),
+    "sim": ("name",),
+    "analyze": ("name",),
+    "robustness": ("name",),
+    "savable_grid": ("name",),
+    "variant_sim": ("plant", "name"),
+    "variant_grid": ("plant", "name"),
+    "variant_robustness": ("plant", "name"),
+    "variant_analyze": ("plant", "name"),
+    "variant_rig": ("name",),
+    "zmp_map": ("hypothesis", "controller"),
+}
+
+
+@dataclass(frozen=True)
+class Files:
+    """The results of each compared controller, variant and hypothesis: file stems (``.h5``, ``.json``, ``.png``).
+
+    Each is a pattern with ``{name}`` (and ``{plant}``, ``{hypothesis}``, ``{controller}``, see
+    ``PLACEHOLDERS``) for :meth:`Manifest.path`.
+    """
+
+    grid: str
+    held: str
+    sim: str
+    analyze: str
+    robustness: str
+    savable_grid: str
+    variant_sim: str
+    variant_grid: str
+    variant_robustness: str
+    variant_analyze: str
+    variant_rig: str
+    zmp_map: str
+
+    def __post_init__(self) -> None:
+        for role, fields in PLACEHOLDERS.items():
+            pattern = getattr(self, role)
+            found = sorted(f for _, f, _, _ in string.Formatter().parse(pattern) if f is not None)
+            require(
+                found == sorted(fields) and "/" not in pattern and "." not in pattern,
+                role,
+                f"expected a file stem with {', '.join('{' + f + '}' for f in fields)} and no suffix, got {pattern!r}",
+            )
+
+
 @dataclass(frozen=True)
 class Manifest:
     """Body of ``configs/paper/reproduce.yaml``."""
 
+    files: Files
     kind: str = KIND
     compared: tuple[Compared, ...] = ()
     variants: tuple[Variant, ...] = ()
@@ -88,6 +143,22 @@ class Manifest:
     def hypotheses(self) -> dict[str, Hypothesis]:
         """The ZMP hypotheses by name."""
         return {h.name: h for h in self.zmp_hypotheses}
+
+    def path(self, out: Path, role: str, suffix: str = ".h5", **fields: str) -> Path:
+        """The result ``role`` (a field of :class:`Files`) in the results folder ``out``.
+
+        Parameters
+        ----------
+        out : Path
+            The results folder.
+        role : str
+            ``grid``, ``sim``, ``robustness``, ... (``PLACEHOLDERS``).
+        suffix : str
+            ``.h5``, ``.json`` or ``.png``.
+        **fields : str
+            The pattern's fields: ``name=``, and ``plant=``, ``hypothesis=``, ``controller=`` where it has them.
+        """
+        return out / (getattr(self.files, role).format(**fields) + suffix)
 
 
 def load(results: Path | None = None) -> Manifest:

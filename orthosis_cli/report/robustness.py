@@ -11,7 +11,7 @@ from orthosis_cli.report.common import json_of
 def section_robustness(out: Path) -> list[str]:
     """The robustness of every compared controller, one column per criterion (`orthosis robustness`).
 
-    Read from the ``rob_*.json`` summaries; empty when the folder has none.
+    Read from the manifest's ``robustness`` summaries; empty when the folder has none.
 
     Parameters
     ----------
@@ -20,8 +20,11 @@ def section_robustness(out: Path) -> list[str]:
     """
     from orthosis_cli.sim.robustness import CRITERIA
 
+    m = manifest.load(out)
     found = {
-        name: d for name, _ in manifest.load(out).compared_rows() if (d := json_of(out, f"rob_{name}")) is not None
+        name: d
+        for name, _ in m.compared_rows()
+        if (d := json_of(out, m.path(out, "robustness", name=name).stem)) is not None
     }
     if not found:
         return []
@@ -45,7 +48,7 @@ def section_robustness(out: Path) -> list[str]:
         )
     nominal_fails = []
     for name in found:
-        sim = json_of(out, f"cmp_{name}_sim")
+        sim = json_of(out, m.path(out, "sim", name=name).stem)
         if sim is None:
             continue
         checks = (
@@ -83,7 +86,7 @@ def section_robustness(out: Path) -> list[str]:
 def robustness_figures(out: Path) -> None:
     """The bar chart of every robustness artefact in ``out`` and each one's robust map.
 
-    Reads ``rob_*.h5`` and writes ``robustness.png`` and ``robust_map_*.png`` (for artefacts with a
+    Reads the ``robustness`` artefacts and writes ``robustness.png`` and ``robust_map_*.png`` (for artefacts with a
     map) into the same folder; nothing when there is no robustness artefact.
 
     Parameters
@@ -94,7 +97,8 @@ def robustness_figures(out: Path) -> None:
     from orthosis_cli.plots.robustness import robust_map_figure, robustness_figure
     from orthosis_cli.sim.robustness_store import read
 
-    arts = {name: read(p) for name, _ in manifest.load(out).compared_rows() if (p := out / f"rob_{name}.h5").exists()}
+    m = manifest.load(out)
+    arts = {name: read(p) for name, _ in m.compared_rows() if (p := m.path(out, "robustness", name=name)).exists()}
     if not arts:
         return
     robustness_figure({n: a.as_scores() for n, a in arts.items()}, out / "robustness.png")

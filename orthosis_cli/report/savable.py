@@ -14,7 +14,7 @@ from orthosis_cli.sim.verdict import SavableOutcome
 def section_savable(out: Path) -> list[str]:
     """The ceiling (`orthosis savable`) and each compared controller's fraction of the possible.
 
-    Reads ``savable.h5`` and, on the same grid, ``sav_cmp_<controller>.h5`` viability maps.  Empty
+    Reads ``savable.h5`` and, on the same grid, each compared controller's ``savable_grid`` viability map.  Empty
     when the folder has no ``savable.h5``.
 
     Parameters
@@ -64,9 +64,10 @@ def section_savable(out: Path) -> list[str]:
         "| cells it stands up that savable calls infeasible | cells it stands up left undecided or unverified | map |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for structure, rows in manifest.load(out).by_structure().items():
+    m = manifest.load(out)
+    for structure, rows in m.by_structure().items():
         for name, label in rows:
-            vpath = out / f"sav_cmp_{name}.h5"
+            vpath = m.path(out, "savable_grid", name=name)
             if not vpath.exists():
                 continue
             saved = stood_up(vpath)
@@ -76,7 +77,8 @@ def section_savable(out: Path) -> list[str]:
             wrong = int((saved & (smap.outcome == SavableOutcome.INFEASIBLE)).sum())
             limbo = int((saved & np.isin(smap.outcome, (SavableOutcome.UNDECIDED, SavableOutcome.UNVERIFIED))).sum())
             share = f"{100 * both / n_sav:.1f}% ({both} of {n_sav})" if n_sav else "n/a"
-            link = f"[map](sav_cmp_{name}.png)" if (out / f"sav_cmp_{name}.png").exists() else ""
+            png = vpath.with_suffix(".png")
+            link = f"[map]({png.name})" if png.exists() else ""
             row = f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {limbo} | {link} |"
             lines.append(row)
     lines += [

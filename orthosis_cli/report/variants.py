@@ -10,15 +10,16 @@ from orthosis_cli.report.common import TORQUE_LIMIT_NM, json_of, map_fractions, 
 
 def _variant_rows(out: Path, plant: str) -> list[str]:
     rows = []
-    for name, label in manifest.load(out).variant_rows():
-        sim = json_of(out, f"var_{plant}_{name}_sim")
+    m = manifest.load(out)
+    for name, label in m.variant_rows():
+        sim = json_of(out, m.path(out, "variant_sim", plant=plant, name=name).stem)
         if sim is None:
             continue
-        fr = map_fractions(out / f"var_{plant}_{name}_grid.h5")
-        rob = json_of(out, f"var_{plant}_{name}_rob")
+        fr = map_fractions(m.path(out, "variant_grid", plant=plant, name=name))
+        rob = json_of(out, m.path(out, "variant_robustness", plant=plant, name=name).stem)
         viable = "-" if fr is None else f"{100 * fr['viable']:.1f}% ({100 * fr['within']:.1f}%)"
         overall = "-" if rob is None else f"{100 * rob['overall_score']:.0f}%"
-        an = json_of(out, f"var_{plant}_{name}_analyze")
+        an = json_of(out, m.path(out, "variant_analyze", plant=plant, name=name).stem)
         lin = "-" if an is None else ("stable" if an["stable"] else f"unstable ({an['eigenvalues'][-1][0]:+.2f}/s)")
 
         def num(v: float | None, unit: str) -> str:
@@ -63,7 +64,8 @@ def section_variants(out: Path) -> list[str]:
         *head,
         *foot,
     ]
-    rig = {c: json_of(out, f"var_rig_{c}") for c in ("paper_mbc", "mbc_integral")}
+    m = manifest.load(out)
+    rig = {c: json_of(out, m.path(out, "variant_rig", name=c).stem) for c in ("paper_mbc", "mbc_integral")}
     if all(r is not None for r in rig.values()):
         errs = {c: r["metrics"]["truth_left"]["final_error_deg"] for c, r in rig.items() if r is not None}
         lines += [

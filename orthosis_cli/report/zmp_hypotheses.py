@@ -83,10 +83,11 @@ def section(out: Path) -> list[str]:
         The results folder.
     """
     rows, hits, found = [], [], {}
-    hypotheses = manifest.load(out).hypotheses()
+    m = manifest.load(out)
+    hypotheses = m.hypotheses()
     for name, h in hypotheses.items():
         label, sets = h.what, " ".join(h.sets)
-        fm, fl = out / f"zmp_{name}_mbc.h5", out / f"zmp_{name}_lqr.h5"
+        fm, fl = (m.path(out, "zmp_map", hypothesis=name, controller=c) for c in ("mbc", "lqr"))
         if not (fm.exists() and fl.exists()):
             continue
         v = found[name] = judge(fm, fl)
