@@ -386,3 +386,49 @@ def test_reading_a_plan_and_running_its_law_need_no_casadi(crouch: tuple[Path, d
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+
+
+def test_a_solve_within_its_iteration_limit_is_the_unlimited_solve_bit_for_bit(model: Model) -> None:
+    from orthosis_cli.savable.transcription import Transcription
+    from orthosis_cli.sim.viability import initial_states
+
+    cfg = _cfg(duration_s=1.0, collocation={"intervals": 10}, torque_limit_nm=17.2).savable()
+    tr = Transcription(model, cfg)
+    x0 = initial_states(model, np.array([-5.0]), np.array([10.0]))[0]
+    full = tr.solve(x0)
+    assert full.status == "Solve_Succeeded" and full.iterations < cfg.solver.max_iter
+    within = tr.solve(x0, max_iter=full.iterations + 1)
+    assert within.status == full.status and within.iterations == full.iterations
+    assert np.array_equal(within.w, full.w)
+    cut = tr.solve(x0, max_iter=2)
+    assert cut.status == "Maximum_Iterations_Exceeded" and cut.iterations == 2
+    # and the config's own solver is untouched by the others
+    assert np.array_equal(tr.solve(x0).w, full.w)
+
+
+@pytest.mark.slow
+def test_every_margin_level_but_the_last_stops_at_margin_max_iter(model: Model) -> None:
+    from orthosis_cli.errors import SynthesisError
+    from orthosis_cli.plan import trajectory
+    from orthosis_cli.sim.viability import initial_states
+
+    # a deep crouch with 2 Nm has no plan: level 1 is cut at 3 iterations, the last (savable's own) is not
+    cfg = _cfg(
+        torque_limit_nm=2.0,
+        duration_s=1.0,
+        collocation={"intervals": 10},
+        margins=[{"knee_deg": 0.5, "torque_nm": 0.5}, {}],
+        solver={"margin_max_iter": 3},
+    )
+    lines: list[str] = []
+    x0 = initial_states(model, np.array([-25.0]), np.array([40.0]))[0]
+    with pytest.raises(SynthesisError):
+        trajectory.plan(model, cfg, x0, notify=lines.append)
+    first, last = lines
+    assert "level 1/2" in first and "Maximum_Iterations_Exceeded, 3 iterations" in first
+    assert "level 2/2" in last and "Maximum_Iterations_Exceeded, 3 iterations" not in last
+
+
+def test_margin_max_iter_beyond_max_iter_is_refused() -> None:
+    with pytest.raises(ConfigError, match=r"solver\.margin_max_iter: must be null or from 1 to max_iter \(3000\)"):
+        _cfg(solver={"margin_max_iter": 5000})

@@ -28,6 +28,9 @@ solver:                     # IPOPT (with MUMPS), as CasADi ships it
   max_iter: 3000
   tol: 1.0e-6
   constraint_tol: 1.0e-6
+  margin_max_iter: 1000     # every level but the last stops here (levels with no optimum took 609-3000
+                            # iterations, 21-215 s; at 1000 the coarse map's library is the unlimited one
+                            # bit for bit, at 300 one plan changed); null: max_iter for every level
 replay:                     # each interval re-run on the compiled RK4, judged on the exact thresholds
   dt_s: 0.001
   angle_tol_deg: 0.05

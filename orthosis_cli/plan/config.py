@@ -74,14 +74,29 @@ DEFAULT_LEVELS = (
 
 @dataclass(frozen=True)
 class PlanSolverConfig:
-    """IPOPT's limits, as in a savable config (``constraint_tol``: the constraint violation IPOPT accepts)."""
+    """IPOPT's limits, as in a savable config (``constraint_tol``: the constraint violation IPOPT accepts).
+
+    ``margin_max_iter`` is the iteration limit of every margin level but the last (savable's own problem,
+    which keeps ``max_iter``).  A level cut there counts as one without an optimum: the levels with none
+    ran to ``max_iter`` or to IPOPT's infeasibility verdict after 609-3000 iterations (21-215 s), where
+    levels with one converged in tens to hundreds.  At 1000 the coarse map's library is the unlimited one
+    bit for bit; at 300 one plan of its 21 changed (a level-1 optimum that took 451 iterations, its
+    refinement included, was cut).  ``null``: ``max_iter`` for every level.
+    """
 
     max_iter: int = 3000
     tol: float = 1e-6
     constraint_tol: float = 1e-6
+    margin_max_iter: int | None = 1000
 
     def __post_init__(self) -> None:
         require(self.max_iter >= 1, "max_iter", f"must be at least 1, got {self.max_iter}")
+        if self.margin_max_iter is not None:
+            require(
+                1 <= self.margin_max_iter <= self.max_iter,
+                "margin_max_iter",
+                f"must be null or from 1 to max_iter ({self.max_iter}), got {self.margin_max_iter}",
+            )
         positive(self.tol, "tol")
         positive(self.constraint_tol, "constraint_tol")
 

@@ -231,7 +231,7 @@ def plan(
         iterations, seconds = 0, 0.0
         status, rep, kept, kept_tr, rounds = "other", None, None, tr, 0
         for w in [w0, None] if w0 is not None else [None]:
-            sol = tr.solve(x0, w, margins=level.margins())
+            sol = tr.solve(x0, w, margins=level.margins(), max_iter=None if i == n - 1 else cfg.solver.margin_max_iter)
             iterations += sol.iterations
             seconds += sol.seconds
             status = sol.status

@@ -222,6 +222,9 @@ class Transcription:
         }
         nlp: dict[str, Any] = {"x": w, "p": ca.vertcat(x0, margin), "f": effort, "g": ca.vertcat(*g)}
         self._solver = ca.nlpsol("savable", "ipopt", nlp, opts)
+        self._nlp, self._opts = nlp, opts
+        #: solvers of the same problem with another iteration limit, built when first asked for
+        self._capped: dict[int, Any] = {}
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         self._nx, self._nxc, self._nu = 6 * (n + 1), 6 * n * d, 2 * (n + 1)
@@ -319,7 +322,13 @@ class Transcription:
         return out
 
     def solve(
-        self, x0: Array, w0: Array | None = None, *, backoff: bool = True, margins: Margins | None = None
+        self,
+        x0: Array,
+        w0: Array | None = None,
+        *,
+        backoff: bool = True,
+        margins: Margins | None = None,
+        max_iter: int | None = None,
     ) -> Solution:
         """Solve the problem of one start, from ``w0`` (a neighbour's solution) or the cold start.
 
@@ -336,8 +345,17 @@ class Transcription:
         margins : Margins, optional
             Explicit back-offs, torque included (``backoff`` is then not used); the torque bound
             becomes ``torque_limit_nm - margins.torque_nm``.
+        max_iter : int, optional
+            IPOPT's iteration limit for this solve (the config's ``solver.max_iter`` when omitted); the
+            solves within it are the same iterations as under the config's limit.
         """
         b = self.cfg.solver
+        solver = self._solver
+        if max_iter is not None and max_iter != b.max_iter:
+            if max_iter not in self._capped:
+                opts = {**self._opts, "ipopt.max_iter": int(max_iter)}
+                self._capped[max_iter] = ca.nlpsol("savable", "ipopt", self._nlp, opts)
+            solver = self._capped[max_iter]
         if margins is None:
             margins = (
                 Margins(math.radians(b.backoff_knee_deg), b.backoff_zmp_m, math.radians(b.backoff_band_deg))
@@ -352,7 +370,7 @@ class Transcription:
             lbw[-self._nu :] = -lim
             ubw[-self._nu :] = lim
         start = time.perf_counter()
-        sol = self._solver(
+        sol = solver(
             x0=self.guess(x0) if w0 is None else w0,
             p=np.concatenate([x0, margin]),
             lbx=lbw,
@@ -360,7 +378,7 @@ class Transcription:
             lbg=self._lbg,
             ubg=self._ubg,
         )
-        st = self._solver.stats()
+        st = solver.stats()
         w = np.asarray(sol["x"], dtype=float).ravel()
         x = w[: self._nx].reshape(self.n + 1, 6)
         u = w[self._nx + self._nxc :].reshape(self.n + 1, 2)
