@@ -11,7 +11,7 @@ ORTHOSIS := $(BIN)/orthosis
 .PHONY: all test test-fast lint format reproduce reproduce-full check-docs bench datasets clean venv fuzz soak plan-held-out
 
 # The designs on the nonlinear plant (synthesize --objective viability): coarse (a 7 x 17 design grid,
-# shorter searches) keeps make reproduce within a few minutes; DESIGN=fine designs on the default
+# shorter searches: 95 s for both in a quiet fresh clone); DESIGN=fine designs on the default
 # 13 x 33 grid with the shipped configs (about 5 minutes each on 2 cores).
 DESIGN ?= coarse
 ifeq ($(DESIGN),fine)
