@@ -1,7 +1,7 @@
 """Plan: the Riccati sweep's method and tolerance against a tight reference, and the law's cost per call.
 
-Run: ``.venv/bin/python benchmarks/bench_plan.py PLAN.h5`` (a plan ``orthosis plan`` wrote, e.g. the
-Sect. 4.1 crouch with ``configs/paper/plan.yaml``).
+Run: ``.venv/bin/python benchmarks/bench_plan.py [PLAN.h5]`` (a plan ``orthosis plan`` wrote with
+``configs/paper/plan.yaml``; without one, the Sect. 4.1 crouch is planned first).
 
 Also: the equilibrium the upright LQR after the plan holds on the nominal plant (where every tracked run
 ends up), solved with ``fsolve`` on ``Plant.accel`` under that law.
@@ -19,6 +19,9 @@ from orthosis_cli.parallel import single_threaded_blas
 single_threaded_blas()
 
 import argparse
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -39,10 +42,17 @@ METHODS = [("LSODA", 1e-8), ("LSODA", 1e-10), ("DOP853", 1e-8), ("DOP853", 1e-10
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("plan", type=Path, help="a plan.h5 of configs/paper/plan.yaml")
+    ap.add_argument("plan", type=Path, nargs="?", help="a plan.h5 of configs/paper/plan.yaml (default: the crouch's)")
     args = ap.parse_args()
     model = load_model(PAPER / "model.yaml")
     cfg = load(PlanConfig, PAPER / "plan.yaml")
+    if args.plan is None:
+        # make bench runs every benchmark without arguments: plan Sect. 4.1's crouch first (about 10 s)
+        tmp = tempfile.TemporaryDirectory()  # removed when main returns
+        args.plan = Path(tmp.name) / "crouch.h5"
+        cmd = [sys.executable, "-m", "orthosis_cli", "plan", "--model", str(PAPER / "model.yaml"), "-q"]
+        cmd += ["--knee-deg", "-23.6", "--hip-deg", "54", "--config", str(PAPER / "plan.yaml"), "--out", str(args.plan)]
+        subprocess.run(cmd, check=True)
     p = read_plan(args.plan)
     p.require_model(model, args.plan)
     Q, R = p.weights["Q"], p.weights["R"]
