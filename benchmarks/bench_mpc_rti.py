@@ -15,12 +15,14 @@ over each 10 ms period.  A QP that fails falls back to the upright LQR for that 
 Each solver's step time is its own: the linearisation (one CasADi call: the constraints, their
 Jacobian and the cost's gradient) and the QP.  The baseline, in the same run, is the first solver given.
 
-Measured 2026-12-24 on this 2-core machine beside a ``.ci/run`` (load about 3), N = 20, 25 ms
-intervals (an earlier shape of this script): qrqp stood up from the crouch (0.53 deg from upright
-after 3 s, peak 17.2 Nm, no failed QP) with a median step of 27.9 ms (99th percentile 120 ms); the
-linearisation alone 3.8 ms; a cold QP 291 ms with qrqp, 11.5 ms with daqp and 39 ms with proxqp; osqp
-failed 229 of 300 QPs.  Neither meets the issue's 2 ms median; a structure-exploiting QP (hpipm with
-the stage structure, or condensing to the 50 torques) is the next lever.
+Measured 2026-12-24 on this 2-core machine beside a ``.ci/run`` (load about 3), the defaults: both
+solvers stood the orthosis up from the crouch with no failed QP (after 3 s 0.17 and 0.15 deg from
+upright, peak 17.2 Nm, the knee at most 0.62 and 1.13 deg against the 2 deg threshold); a step took a
+median of 127.7 ms with qrqp (99th percentile 392 ms) and 10.7 ms with daqp (29.2 ms), 0.08 of qrqp's,
+the linearisation 2.5 ms of it.  In an earlier shape (20 intervals of 25 ms) osqp failed 229 of 300 QPs
+and a cold proxqp QP took 39 ms.  None meets the issue's 2 ms median or a 10 ms period's 99th percentile;
+the next levers are a structure-exploiting QP (hpipm with the stage structure, or condensing to the
+torques) and a compiled linearisation.
 """
 
 from __future__ import annotations
