@@ -22,7 +22,10 @@ median of 127.7 ms with qrqp (99th percentile 392 ms) and 10.7 ms with daqp (29.
 the linearisation 2.5 ms of it.  In an earlier shape (20 intervals of 25 ms) osqp failed 229 of 300 QPs
 and a cold proxqp QP took 39 ms.  None meets the issue's 2 ms median or a 10 ms period's 99th percentile;
 the next levers are a structure-exploiting QP (hpipm with the stage structure, or condensing to the
-torques) and a compiled linearisation.
+torques) and a compiled linearisation.  A first try of condensing (the states eliminated through the
+linearised dynamics, a dense QP in the 50 torques, daqp; not in this script) solved the first QP in
+0.42 ms, but from 0.43 s of the crouch on daqp returned no solution at most periods (the upright LQR
+took over and the run did not stand up): unresolved, possibly the condensed Hessian's conditioning.
 """
 
 from __future__ import annotations
