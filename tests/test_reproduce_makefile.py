@@ -61,9 +61,9 @@ def tree(tmp_path: Path) -> Path:
 
 def test_a_second_make_reproduce_remakes_nothing(tree: Path) -> None:
     assert _remade(tree) == set()
-    res = _make(tree, "-q", "reproduce")
     # -q: exit 1 when something would be remade; the phony goal itself always "would", so ask for the report
-    assert _make(tree, "-q", "out/REPORT.md").returncode == 0, res.stdout
+    res = _make(tree, "-q", "out/REPORT.md")
+    assert res.returncode == 0, res.stdout
 
 
 def test_touching_the_lqr_config_remakes_the_lqr_results_and_the_report_only(tree: Path) -> None:
