@@ -43,6 +43,9 @@ _FLOAT_12 = re.compile(
     re.X,
 )
 
+#: a matrix in a config: its rows
+Matrix = tuple[tuple[float, ...], ...]
+
 
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader with YAML 1.2's float rule (the rest of its schema is unchanged)."""
@@ -136,6 +139,41 @@ def non_negative(value: float, key: str) -> None:
         The field, relative to the dataclass being validated.
     """
     require(bool(math.isfinite(value) and value >= 0), key, f"must be >= 0, got {value!r}")
+
+
+def diagonal(values: tuple[float, ...]) -> Matrix:
+    """A diagonal matrix as rows (a config default).
+
+    Parameters
+    ----------
+    values : tuple of float
+        The diagonal.
+    """
+    return tuple(tuple(float(v) if i == j else 0.0 for j in range(len(values))) for i, v in enumerate(values))
+
+
+def positive_definite(value: Matrix, n: int, key: str) -> Any:
+    """``value`` as an n x n array, refused (naming ``key``) unless it is symmetric positive definite.
+
+    Parameters
+    ----------
+    value : tuple of tuples of float
+        The matrix as rows.
+    n : int
+        Its size.
+    key : str
+        The field, relative to the dataclass being validated.
+    """
+    import numpy as np  # the CLI's start-up loads no numerical library
+
+    rows = [len(r) for r in value]
+    require(len(value) == n and all(c == n for c in rows), key, f"must be {n} x {n} (rows of {n}), got rows {rows}")
+    W = np.array(value, dtype=float)
+    scale = max(float(np.abs(W).max()), 1e-300)
+    require(bool(np.abs(W - W.T).max() <= 1e-12 * scale), key, "must be symmetric")
+    eig = float(np.linalg.eigvalsh(W).min())
+    require(eig > 1e-12 * scale, key, f"must be positive definite (its smallest eigenvalue is {eig:.6g})")
+    return W
 
 
 def finite(value: float, key: str) -> None:

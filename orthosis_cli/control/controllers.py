@@ -992,4 +992,5 @@ def for_start(controller: Controller, x0: ArrayLike) -> Controller:
 
 # the kinds beyond the paper's, each in its module, register when it is imported
 from orthosis_cli.control import library as _library  # noqa: E402,F401
+from orthosis_cli.control import mpc as _mpc  # noqa: E402,F401
 from orthosis_cli.control import tracking as _tracking  # noqa: E402,F401

@@ -49,4 +49,7 @@ def run(model: Path, controller: Path, config: Path | None = None, sets: Sequenc
     if horizon is not None:  # a time-varying law: upright is where it ends, not where it runs
         summary["linearised_law"] = f"the upright LQR after the plan's {horizon:g} s"
         notes.append(f"note: a tracked plan: this is the upright LQR that takes over after its {horizon:g} s")
+    if getattr(law, "period_s", None) is not None:  # a sampled law (the MPC): its terminal cost's LQR
+        summary["linearised_law"] = "the upright LQR of the MPC's terminal cost"
+        notes.append("note: an MPC re-plans each period; this is the upright LQR whose cost-to-go ends its horizon")
     return JobResult(summary=summary, lines=lines, notes=notes)

@@ -9,6 +9,7 @@ from pathlib import Path
 from orthosis_cli import artefacts, plots
 from orthosis_cli.config import dump_yaml, load
 from orthosis_cli.control.controllers import make_controller, model_mismatch, read_spec, spec_to_mapping
+from orthosis_cli.control.mpc import timing
 from orthosis_cli.errors import ConfigError, ModelError
 from orthosis_cli.jobs import JobResult, naming, value_text
 from orthosis_cli.model.io import load_model
@@ -73,6 +74,9 @@ def run(
         ref = simulate(m, make_controller(replace(spec, type="linearized-mbc"), m), cfg) if compare else None
         trajectory_figure(traj, plot, compare=ref, model_name=m.name)
     d = traj.metrics.as_dict()
+    if traj.solves:
+        s = traj.solves
+        d |= timing(s["seconds"], s["iterations"], s["ok"], float(s["period_s"]))
     lines = [f"{k:>30} = {value_text(k, v)}" for k, v in d.items()]
     lines.append(f"wrote {out}" + (f" and {plot}" if plot is not None else ""))
     notes = [w] if (w := model_mismatch(controller, m)) else []

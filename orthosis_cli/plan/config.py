@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli import limits
-from orthosis_cli.config import FieldError, non_negative, positive, require
+from orthosis_cli.config import FieldError, Matrix, diagonal, non_negative, positive, positive_definite, require
 from orthosis_cli.control.linearize import FRICTION_MODES
 from orthosis_cli.model.plant import PlantOptions
 from orthosis_cli.savable.config import CollocationConfig, Margins, ReplayConfig, SavableConfig, SolverConfig
@@ -25,7 +25,6 @@ from orthosis_cli.sim.metrics import MetricThresholds
 
 Array = NDArray[Any]
 
-Matrix = tuple[tuple[float, ...], ...]
 
 #: the fields of a margin level, in the order the artefact's table stores them
 MARGIN_FIELDS = ("knee_deg", "zmp_m", "band_deg", "torque_nm")
@@ -101,32 +100,6 @@ class PlanSolverConfig:
         positive(self.constraint_tol, "constraint_tol")
 
 
-def _diagonal(values: tuple[float, ...]) -> Matrix:
-    return tuple(tuple(float(v) if i == j else 0.0 for j in range(len(values))) for i, v in enumerate(values))
-
-
-def positive_definite(value: Matrix, n: int, key: str) -> Array:
-    """``value`` as an n x n array, refused (naming ``key``) unless it is symmetric positive definite.
-
-    Parameters
-    ----------
-    value : tuple of tuples of float
-        The matrix as rows.
-    n : int
-        Its size.
-    key : str
-        The field, relative to the dataclass being validated.
-    """
-    rows = [len(r) for r in value]
-    require(len(value) == n and all(c == n for c in rows), key, f"must be {n} x {n} (rows of {n}), got rows {rows}")
-    W = np.array(value, dtype=float)
-    scale = max(float(np.abs(W).max()), 1e-300)
-    require(bool(np.abs(W - W.T).max() <= 1e-12 * scale), key, "must be symmetric")
-    eig = float(np.linalg.eigvalsh(W).min())
-    require(eig > 1e-12 * scale, key, f"must be positive definite (its smallest eigenvalue is {eig:.6g})")
-    return W
-
-
 @dataclass(frozen=True)
 class TVLQRConfig:
     r"""The time-varying LQR about the plan and the upright LQR after it.
@@ -140,8 +113,8 @@ class TVLQRConfig:
     ``rtol``, ``atol``).
     """
 
-    Q: Matrix = _diagonal((1000.0, 1000.0, 1000.0, 20.0, 20.0, 20.0))
-    R: Matrix = _diagonal((1.0, 1.0))
+    Q: Matrix = diagonal((1000.0, 1000.0, 1000.0, 20.0, 20.0, 20.0))
+    R: Matrix = diagonal((1.0, 1.0))
     terminal_Q: Matrix | None = None
     terminal_R: Matrix | None = None
     terminal_friction_mode: str = "viscous"

@@ -20,7 +20,7 @@ continuous algebraic Riccati equation of :func:`orthosis_cli.control.linearize.l
 tool's upright LQR, :func:`orthosis_cli.control.lqr.lqr_gain`).
 
 **The linearisation** is CasADi's exact (automatic) Jacobian of the same symbolic
-:meth:`Plant.accel` that the collocation constrains (:func:`orthosis_cli.savable.transcription.dynamics_function`),
+:meth:`Plant.accel` that the collocation constrains (:func:`orthosis_cli.model.symbolic.dynamics_function`),
 not finite differences of the numpy path: the plant's smoothed Coulomb friction (width 0.05 rad/s)
 and ankle-damping switch (0.002 rad) have slopes that change over tiny intervals, where a finite
 difference's step would decide the answer; the Jacobian has no step, and it is the linearisation of
@@ -52,8 +52,9 @@ from orthosis_cli.control.lqr import lqr_gain, open_loop
 from orthosis_cli.errors import SynthesisError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
+from orthosis_cli.model.symbolic import dynamics_function
 from orthosis_cli.plan.config import PlanConfig, TVLQRConfig
-from orthosis_cli.savable.transcription import Solution, Transcription, dynamics_function
+from orthosis_cli.savable.transcription import Solution, Transcription
 
 Array = NDArray[Any]
 

@@ -273,6 +273,10 @@ def _run_rig(
             "faults": faults_seen(host.events),
             "realtime": applied,
         }
+        solve_timing = getattr(controller, "timing", None)
+        if callable(solve_timing):
+            # a sampled law's solves (the MPC's): the distribution the device period is judged by
+            summary["solve_time"] = solve_timing()
         if trace is not None:
             summary["trace"] = str(trace.path)
         if device is not None:

@@ -120,7 +120,19 @@ class ClosedLoop:
             Their times, s (broadcast with the batch shape), for a time-varying law.
         """
         q, qd, z = self._split(x)
-        u_act = self.controller.torques(q, qd, z, t)
+        return self.outputs_of(x, self.controller.torques(q, qd, z, t))
+
+    def outputs_of(self, x: ArrayLike, u_act: ArrayLike) -> dict[str, Array]:
+        """:meth:`outputs` under given commands ``u_act`` (..., 2) (a sampled law's held torques).
+
+        Parameters
+        ----------
+        x : array_like
+            States, shape (..., n_states).
+        u_act : array_like
+            The commanded knee and hip torques, Nm.
+        """
+        q, qd, _ = self._split(x)
         qdd = self.plant.accel(q, qd, u_act)
         model = self.plant.model
         L, _, _ = model.momentum(q, qd)

@@ -170,6 +170,8 @@ class Trajectory:
     metrics: Metrics
     controller: str = ""
     support: tuple[float, float] = (-0.035, 0.110)
+    #: a sampled law's solves (``t``, ``seconds``, ``iterations``, ``ok``; :func:`solve_record`), else empty
+    solves: dict[str, Array] = field(default_factory=dict)
 
 
 def sample_times(cfg: SimulateConfig) -> Array:
@@ -234,8 +236,14 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
     controller = for_start(controller, x0)  # a plan library's pick for this start
     loop = ClosedLoop(Plant(model, cfg.plant), controller)
     t = sample_times(cfg)
-    X = integrate_states(loop, x0, cfg)
-    out = loop.outputs(X, t)
+    solves: dict[str, Array] = {}
+    if getattr(controller, "period_s", None) is not None:
+        X, U = sampled_states(loop, x0, cfg)
+        out = loop.outputs_of(X, U)
+        solves = solve_record(controller)
+    else:
+        X = integrate_states(loop, x0, cfg)
+        out = loop.outputs(X, t)
     q, qd = X[:, :3], X[:, 3:6]
     a = model.params.assumptions
     support = (a.support_heel_m, a.support_toe_m)
@@ -256,7 +264,87 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
         metrics=metrics,
         controller=controller.name,
         support=support,
+        solves=solves,
     )
+
+
+def sampled_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> tuple[Array, Array]:
+    """States at :func:`sample_times` (T, 6) and the torques held at each (T, 2), for a sampled law.
+
+    The law (one with a ``period_s``: the MPC) is asked for its torques at the start of each of its
+    periods, from the state there, and the plant runs with them held: RK4 at ``integrator.dt_s`` on
+    :meth:`Plant.accel <orthosis_cli.model.plant.Plant.accel>` (the numpy path; the law is not a
+    function of the state, so the compiled closed loop cannot run it).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The plant and the law.
+    x0 : ndarray
+        The initial state (6,).
+    cfg : SimulateConfig
+        Horizon, integrator (``rk4``; its step must divide the law's period) and sample rate.
+    """
+    s = cfg.integrator
+    period = float(loop.controller.period_s)  # type: ignore[attr-defined]
+    if s.method != "rk4":
+        raise ConfigError(f"integrator.method: a sampled law ({loop.controller.name}) runs on rk4, got {s.method}")
+    per_period = period / s.dt_s
+    if abs(per_period - round(per_period)) > 1e-9 or round(per_period) < 1:
+        raise ConfigError(
+            f"integrator.dt_s: must divide the {loop.controller.name} law's period {period:g} s, got {s.dt_s:g}"
+        )
+    every = round(1.0 / (s.sample_rate_hz * s.dt_s))
+    n_steps = (len(sample_times(cfg)) - 1) * every
+    plant, k_period = loop.plant, round(per_period)
+    reset = getattr(loop.controller, "reset", None)
+    if reset is not None:
+        reset()  # a new run: no guess or record of an earlier one
+    x = np.asarray(x0, dtype=float)[:6].copy()
+    X, U = [x.copy()], []
+    u = np.zeros(2)
+    h, h2 = s.dt_s, 0.5 * s.dt_s
+
+    def f(xs: Array) -> Array:
+        return np.concatenate([xs[3:], plant.accel(xs[:3], xs[3:], u)])
+
+    for k in range(n_steps + 1):
+        if k % k_period == 0:
+            u = np.asarray(loop.controller.torques(x[:3], x[3:], None, k * h), dtype=float)
+        if k % every == 0:
+            U.append(u.copy())
+        if k == n_steps:
+            break
+        k1 = f(x)
+        k2 = f(x + h2 * k1)
+        k3 = f(x + h2 * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if (k + 1) % every == 0:
+            X.append(x.copy())
+    return np.array(X), np.array(U)
+
+
+def solve_record(controller: Controller) -> dict[str, Array]:
+    """A sampled law's solves as arrays: ``t`` (s), ``seconds``, ``iterations``, ``ok``, and its ``period_s``.
+
+    Empty for a law that keeps no record.
+
+    Parameters
+    ----------
+    controller : Controller
+        The law (an MPC keeps its :attr:`~orthosis_cli.control.mpc.MPCLaw.solves`).
+    """
+    solves = getattr(controller, "solves", None)
+    if not solves:
+        return {}
+    return {
+        "t": np.array([r.t for r in solves]),
+        "seconds": np.array([r.seconds for r in solves]),
+        "iterations": np.array([r.iterations for r in solves]),
+        "ok": np.array([r.ok for r in solves]),
+        "period_s": np.array(float(controller.period_s)),  # type: ignore[attr-defined]
+    }
 
 
 def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: bool = False) -> Path:
@@ -297,6 +385,11 @@ def write_trajectory(path: str | Path, traj: Trajectory, prov: Any, overwrite: b
             met.attrs[k] = np.nan if v is None else v
         met.attrs["json"] = json.dumps(d)
         fh.attrs["controller"] = traj.controller
+        if traj.solves:
+            sol = fh.create_group("solves")
+            for k, v in traj.solves.items():
+                sol[k] = v
+            sol["seconds"].attrs["units"] = "s"
     return Path(path)
 
 
@@ -326,6 +419,7 @@ def read_trajectory(path: str | Path) -> Trajectory:
                 metrics=metrics,
                 controller=str(fh.attrs.get("controller", "")),
                 support=(support[0], support[1]),
+                solves={k: fh["solves"][k][()] for k in fh["solves"]} if "solves" in fh else {},
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: trajectory artefact lacks {exc}") from None

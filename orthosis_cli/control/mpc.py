@@ -1,0 +1,312 @@
+r"""Nonlinear MPC (``type: mpc``): re-plan the stand-up from the measured state every period.
+
+Every ``period_s`` the law takes one real-time iteration (:mod:`orthosis_cli.control.rti`) of the
+optimal-control problem over the next ``intervals`` x ``interval_s`` from the measured state, within
+the torque limit, the knee threshold and the support region (each less its margin), and holds the
+first interval's torque until the next period.  A QP that fails gives the upright LQR's torque for
+that period (a fallback, counted).  Each solve's wall time and QP iterations are recorded
+(:attr:`MPCLaw.solves`); one longer than the period is an overrun, counted, and with
+``overrun: fault`` an error that stops the run.
+
+A controller file::
+
+    type: mpc
+    mpc:
+      intervals: 25
+      interval_s: 0.02
+      period_s: 0.01
+
+The law is sampled, not a function of the state: ``simulate`` runs it period by period with the
+torque held (:func:`orthosis_cli.sim.simulate.simulate`), and the rig's host calls it each of its
+periods (a period between re-plans holds the torque).  The compiled batch engine (viability maps,
+robustness, designs) cannot run it; ``analyze`` examines the upright LQR of its terminal cost.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orthosis_cli.config import Matrix, diagonal, non_negative, positive, positive_definite, require
+from orthosis_cli.control import kinds
+from orthosis_cli.control.controllers import ControllerSpec
+from orthosis_cli.control.linearize import FRICTION_MODES
+from orthosis_cli.errors import ConfigError, RigError
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import PlantOptions
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class MPCSolver:
+    """The QP solver of each iteration and how the linearisation runs.
+
+    ``qp``: ``hpipm`` (the stage-structured interior-point method), ``daqp`` or ``qrqp`` (general sparse
+    or dense QPs, slower: ``benchmarks/bench_mpc_rti.py``).  ``inf_bound`` replaces an infinite bound for HPIPM.
+    ``compile``: generate the linearisation as C and compile it once (cached by its digest; needs a C
+    compiler), else CasADi's virtual machine evaluates it, about 12x slower.
+    """
+
+    qp: Literal["hpipm", "daqp", "qrqp"] = "hpipm"
+    max_iter: int = 100
+    inf_bound: float = 1.0e4
+    compile: bool = True
+
+    def __post_init__(self) -> None:
+        require(self.max_iter >= 1, "max_iter", f"must be >= 1, got {self.max_iter!r}")
+        positive(self.inf_bound, "inf_bound")
+
+
+@dataclass(frozen=True)
+class MPCParams:
+    """The ``mpc`` section of a controller file (the defaults are ``configs/paper/mpc.yaml``'s)."""
+
+    intervals: int = 25
+    interval_s: float = 0.02
+    substeps: int = 2
+    #: how often it re-plans, s; a whole number of periods divides ``interval_s``
+    period_s: float = 0.01
+    torque_limit_nm: float = 17.2
+    hyperextension_deg: float = 2.0
+    knee_margin_deg: float = 0.5
+    zmp_margin_m: float = 0.005
+    Q: Matrix = diagonal((1000.0, 1000.0, 1000.0, 20.0, 20.0, 20.0))
+    R: Matrix = diagonal((10.0, 10.0))
+    terminal_friction_mode: str = "viscous"
+    plant: PlantOptions = field(default_factory=PlantOptions)
+    solver: MPCSolver = field(default_factory=MPCSolver)
+    #: a solve longer than ``period_s``: ``count`` it, or ``fault`` (an error that stops the run)
+    overrun: Literal["count", "fault"] = "count"
+
+    def __post_init__(self) -> None:
+        require(self.intervals >= 1, "intervals", f"must be >= 1, got {self.intervals!r}")
+        require(self.substeps >= 1, "substeps", f"must be >= 1, got {self.substeps!r}")
+        positive(self.interval_s, "interval_s")
+        positive(self.period_s, "period_s")
+        ratio = self.interval_s / self.period_s
+        require(
+            abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1,
+            "period_s",
+            f"must divide interval_s {self.interval_s:g} a whole number of times, got {self.period_s:g}",
+        )
+        positive(self.torque_limit_nm, "torque_limit_nm")
+        positive(self.hyperextension_deg, "hyperextension_deg")
+        non_negative(self.knee_margin_deg, "knee_margin_deg")
+        non_negative(self.zmp_margin_m, "zmp_margin_m")
+        positive_definite(self.Q, 6, "Q")
+        positive_definite(self.R, 2, "R")
+        require(
+            self.terminal_friction_mode in FRICTION_MODES,
+            "terminal_friction_mode",
+            f"expected one of {', '.join(FRICTION_MODES)}, got {self.terminal_friction_mode!r}",
+        )
+
+    @property
+    def periods_per_interval(self) -> int:
+        """Re-plans per interval of the horizon."""
+        return round(self.interval_s / self.period_s)
+
+
+@dataclass(frozen=True)
+class Solve:
+    """One period's solve: when (s, the law's time), which leg, its wall time, the QP's iterations, success."""
+
+    t: float
+    leg: int
+    seconds: float
+    iterations: int
+    ok: bool
+
+
+def timing(seconds: ArrayLike, iterations: ArrayLike, ok: ArrayLike, period_s: float) -> dict[str, Any]:
+    """The solve-time distribution: count, median, 99th percentile and worst (ms), overruns, fallbacks.
+
+    Parameters
+    ----------
+    seconds, iterations, ok : array_like
+        Each solve's wall time (s), QP iterations and success.
+    period_s : float
+        The period a solve must fit in, s.
+    """
+    ms = np.asarray(seconds, dtype=float) * 1e3
+    if ms.size == 0:
+        return {"solves": 0}
+    return {
+        "solves": int(ms.size),
+        "solve_median_ms": float(np.median(ms)),
+        "solve_p99_ms": float(np.percentile(ms, 99)),
+        "solve_worst_ms": float(ms.max()),
+        "solve_iterations_median": float(np.median(np.asarray(iterations))),
+        "solve_overruns": int(np.sum(ms > period_s * 1e3)),
+        "solve_fallbacks": int(np.sum(~np.asarray(ok, dtype=bool))),
+        "period_ms": period_s * 1e3,
+    }
+
+
+class MPCLaw:
+    """The law: one RTI per leg and period, the torque held in between.
+
+    Parameters
+    ----------
+    model : Model
+        The prediction model's model.
+    params : MPCParams
+        The controller's parameters.
+    """
+
+    name = "mpc"
+    n_states = 0
+
+    def __init__(self, model: Model, params: MPCParams) -> None:
+        from orthosis_cli.control.rti import RTI, Problem  # CasADi is loaded only by a law that needs it
+
+        self.params = p = params
+        self.period_s = p.period_s
+        self.rti = RTI(
+            model,
+            Problem(
+                intervals=p.intervals, interval_s=p.interval_s, substeps=p.substeps,
+                torque_limit_nm=p.torque_limit_nm, hyperextension_rad=math.radians(p.hyperextension_deg),
+                knee_margin_rad=math.radians(p.knee_margin_deg), zmp_margin_m=p.zmp_margin_m,
+                Q=np.array(p.Q, dtype=float), R=np.array(p.R, dtype=float),
+                terminal_friction_mode=p.terminal_friction_mode, plant=p.plant, qp=p.solver.qp,
+                qp_inf=p.solver.inf_bound, qp_max_iter=p.solver.max_iter, compile=p.solver.compile,
+            ),
+        )  # fmt: skip
+        self.K_upright = self.rti.K_upright
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the guesses, the held torques and the record (a new run)."""
+        self.solves: list[Solve] = []
+        self._z: list[Array] = []
+        self._u: Array | None = None
+        self._period = -1
+        self._interval = 0
+
+    def _solve(self, leg: int, x: Array, t: float) -> Array:
+        if leg >= len(self._z):
+            self._z.append(self.rti.initial(x))
+        step = self.rti.step(self._z[leg], x)
+        self._z[leg] = step.z
+        self.solves.append(Solve(t, leg, step.seconds, step.iterations, step.ok))
+        if step.seconds > self.period_s and self.params.overrun == "fault":
+            raise RigError(
+                f"mpc: a solve took {step.seconds * 1e3:.2f} ms, longer than the period of "
+                f"{self.period_s * 1e3:g} ms (overrun: fault)"
+            )
+        if step.ok:
+            return self.rti.first_torque(step.z)
+        lim = self.params.torque_limit_nm
+        return np.clip(-self.K_upright @ (x - X_UPRIGHT_ARRAY), -lim, lim)
+
+    def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None, t: ArrayLike | None = None) -> Array:
+        """The held torques (..., 2): re-planned from these states when ``t`` starts a new period.
+
+        ``t`` is the time since the law started, s (a time earlier than the last restarts the law).
+        Without it every call is a new period.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s), shape (..., 3): one problem per leading index.
+        z : array_like, optional
+            Not used (the law has no integrator states).
+        t : array_like, optional
+            A scalar time, s.
+        """
+        x = np.concatenate(np.broadcast_arrays(np.asarray(q, dtype=float), np.asarray(qd, dtype=float)), axis=-1)
+        shape = x.shape[:-1]
+        legs = x.reshape(-1, 6)
+        tt = None if t is None else float(np.asarray(t, dtype=float).ravel()[0])
+        period = self._period + 1 if tt is None else math.floor(tt / self.period_s + 1e-6)
+        if period < self._period:
+            self.reset()
+        if self._u is None or period != self._period or self._u.shape[0] != legs.shape[0]:
+            interval = period // self.params.periods_per_interval
+            for _ in range(min(max(interval - self._interval, 0), self.params.intervals)):
+                self._z = [self.rti.shift(zl) for zl in self._z]
+            self._interval = interval
+            self._period = period
+            when = period * self.period_s if tt is None else tt
+            self._u = np.array([self._solve(i, leg, when) for i, leg in enumerate(legs)])
+        return self._u.reshape(*shape, 2).copy()
+
+    def timing(self) -> dict[str, Any]:
+        """:func:`timing` of this run's solves."""
+        r = self.solves
+        return timing([s.seconds for s in r], [s.iterations for s in r], [s.ok for s in r], self.period_s)
+
+    def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
+        """No internal quantities of the state alone: an empty mapping.
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Not used.
+        """
+        return {}
+
+    def state_rate(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike, u: ArrayLike) -> Array:
+        """No integrator states: an empty rate.
+
+        Parameters
+        ----------
+        q, qd, z, u : array_like
+            Not used.
+        """
+        return np.zeros((*np.shape(q)[:-1], 0))
+
+    def clamp_states(self, z: ArrayLike) -> Array:
+        """No integrator states: ``z`` unchanged.
+
+        Parameters
+        ----------
+        z : array_like
+            Not used.
+        """
+        return np.asarray(z, dtype=float)
+
+    def jacobians(self) -> tuple[Array, Array]:
+        """P and D of the upright LQR of the terminal cost (what ``analyze`` linearises)."""
+        K = self.K_upright
+        return -K[:, :3], -K[:, 3:]
+
+    def pack(self, c: Array, layout: Mapping[str, int]) -> None:
+        """Refused: the compiled engine runs laws of the state, and this one solves an OCP each period.
+
+        Parameters
+        ----------
+        c : ndarray
+            The engine's controller vector.
+        layout : mapping
+            Its offsets and codes.
+        """
+        raise ConfigError(
+            "controller type 'mpc' runs in simulate and run-rig; the batch engine (viability, robustness, "
+            "design, savable's comparisons) cannot run it yet"
+        )
+
+
+X_UPRIGHT_ARRAY = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def _make(spec: ControllerSpec, model: Model) -> MPCLaw:
+    return MPCLaw(model, spec.params)
+
+
+KIND = kinds.register(
+    kinds.ControllerKind(
+        "mpc",
+        _make,
+        section="mpc",
+        params=MPCParams,
+        summary="nonlinear MPC: one real-time iteration of the stand-up's OCP per period (CasADi, HPIPM)",
+    )
+)

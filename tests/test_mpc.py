@@ -1,0 +1,165 @@
+"""Nonlinear MPC (``type: mpc``): its prediction model, its real-time iteration, and the runs it drives."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import casadi as ca
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from orthosis_cli.cli.app import app
+from orthosis_cli.config import load
+from orthosis_cli.control.controllers import load_controller, read_spec
+from orthosis_cli.control.mpc import MPCLaw, MPCParams
+from orthosis_cli.errors import ConfigError, RigError
+from orthosis_cli.model import Model
+from orthosis_cli.model.plant import Plant
+from orthosis_cli.sim.simulate import SimulateConfig, simulate
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def params(paper_dir: Path) -> MPCParams:
+    spec = read_spec(paper_dir / "mpc.yaml")
+    assert isinstance(spec.params, MPCParams)
+    return spec.params
+
+
+@pytest.fixture(scope="module")
+def law(model: Model, params: MPCParams) -> MPCLaw:
+    return MPCLaw(model, params)
+
+
+def test_the_prediction_model_is_plant_accel_at_random_states(law: MPCLaw, model: Model, params: MPCParams) -> None:
+    rng = np.random.default_rng(25)
+    plant = Plant(model, params.plant)
+    for _ in range(20):
+        q = np.array([math.pi / 2, 0.0, 0.0]) + rng.uniform(-0.6, 0.6, 3)
+        qd, u = rng.uniform(-3.0, 3.0, 3), rng.uniform(-17.2, 17.2, 2)
+        predicted = np.asarray(law.rti.xdot(np.concatenate([q, qd]), u)).ravel()
+        np.testing.assert_allclose(predicted[:3], qd, rtol=0, atol=0)
+        np.testing.assert_allclose(predicted[3:], plant.accel(q, qd, u), rtol=1e-12, atol=1e-12)
+
+
+def test_the_compiled_linearisation_equals_casadis_own_evaluation(model: Model, params: MPCParams) -> None:
+    vm = MPCLaw(model, dataclasses.replace(params, solver=dataclasses.replace(params.solver, compile=False)))
+    c = MPCLaw(model, params)
+    z = c.rti.initial(np.array([1.6, -0.3, 0.8, 0.2, -0.5, 0.9])) + np.random.default_rng(1).normal(0, 0.05, c.rti.nz)
+    for a, b in zip(vm.rti.lin(z), c.rti.lin(z), strict=True):
+        assert a.sparsity() == b.sparsity()
+        np.testing.assert_allclose(np.asarray(ca.densify(a)), np.asarray(ca.densify(b)), rtol=1e-13, atol=1e-13)
+
+
+def test_the_shift_moves_each_stage_one_interval_on_and_repeats_the_last(law: MPCLaw) -> None:
+    rti = law.rti
+    z = np.arange(rti.nz, dtype=float)
+    s = rti.shift(z)
+    assert s.shape == z.shape
+    np.testing.assert_array_equal(s[: rti.nz - 12], z[12:])  # stage k takes stage k+1 (12 values a stage)
+    np.testing.assert_array_equal(s[-12:-6], z[-12:-6])  # the last stage's controls repeated
+    np.testing.assert_array_equal(s[-6:], z[-6:])  # and the end node
+
+
+def test_from_the_crouch_the_mpc_stands_up_within_the_limits(law: MPCLaw, model: Model, paper_dir: Path) -> None:
+    cfg = load(SimulateConfig, paper_dir / "simulate.yaml")
+    traj = simulate(model, law, cfg)
+    m = traj.metrics
+    assert m.settling_time_s is not None and m.settling_time_s < 2.0
+    assert m.peak_torque_nm <= 17.2 + 1e-9
+    # at every sample: the knee below the hyperextension threshold, the ZMP inside the support region
+    assert np.degrees(traj.q[:, 1]).max() < 2.0
+    heel, toe = traj.support
+    assert traj.zmp.min() > heel and traj.zmp.max() < toe
+    assert not (m.hyperextended or m.zmp_exit or m.destabilised)
+    t = law.timing()
+    assert t["solves"] == 501 and t["solve_fallbacks"] == 0
+
+
+def test_the_torque_is_held_between_periods_and_replanned_at_each(law: MPCLaw, model: Model) -> None:
+    law.reset()
+    q, qd = np.array([1.64, -0.41, 0.94]), np.zeros(3)
+    u0 = law.torques(q, qd, t=0.0)
+    held = law.torques(q + 0.05, qd + 0.3, t=0.008)  # another state, the same period
+    np.testing.assert_array_equal(held, u0)
+    assert len(law.solves) == 1
+    law.torques(q + 0.05, qd + 0.3, t=0.010)
+    assert len(law.solves) == 2 and law.solves[-1].t == pytest.approx(0.010)
+
+
+def test_a_failed_qp_falls_back_to_the_upright_lqr_and_is_counted(model: Model, params: MPCParams) -> None:
+    starved = MPCLaw(model, dataclasses.replace(params, solver=dataclasses.replace(params.solver, max_iter=1)))
+    x = np.array([1.64, -0.41, 0.94, 0.0, 0.0, 0.0])
+    u = starved.torques(x[:3], x[3:], t=0.0)
+    assert starved.timing()["solve_fallbacks"] == 1
+    lqr = np.clip(-starved.K_upright @ (x - np.array([math.pi / 2, 0, 0, 0, 0, 0])), -17.2, 17.2)
+    np.testing.assert_allclose(u, lqr, rtol=1e-12)
+
+
+def test_a_solve_longer_than_the_period_is_an_overrun_and_with_fault_an_error(model: Model, params: MPCParams) -> None:
+    # a 10 us period: no solve fits in it
+    fast = dataclasses.replace(params, period_s=1e-5, interval_s=2e-5)
+    counted = MPCLaw(model, fast)
+    counted.torques(np.array([1.64, -0.41, 0.94]), np.zeros(3), t=0.0)
+    assert counted.timing()["solve_overruns"] == 1
+    faulting = MPCLaw(model, dataclasses.replace(fast, overrun="fault"))
+    with pytest.raises(RigError, match=r"longer than the period of 0.01 ms \(overrun: fault\)"):
+        faulting.torques(np.array([1.64, -0.41, 0.94]), np.zeros(3), t=0.0)
+
+
+def test_a_period_that_does_not_divide_the_interval_is_refused_naming_the_key(tmp_path: Path) -> None:
+    bad = tmp_path / "mpc.yaml"
+    bad.write_text("type: mpc\nmpc:\n  interval_s: 0.02\n  period_s: 0.015\n")
+    with pytest.raises(ConfigError, match=r"mpc.period_s: must divide interval_s 0.02"):
+        read_spec(bad)
+
+
+def test_simulate_json_gives_the_solve_time_distribution_and_the_artefact_keeps_each_solve(
+    paper_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "mpc.h5"
+    args = ["simulate", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+    r = runner.invoke(app, [*args, "--set", "duration_s=1.0", "--out", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["solves"] == 101 and d["period_ms"] == 10.0
+    assert 0 < d["solve_median_ms"] <= d["solve_p99_ms"] <= d["solve_worst_ms"]
+    with h5py.File(out) as fh:
+        sec = fh["solves/seconds"][()]
+        assert sec.shape == (101,) and np.all(fh["solves/ok"][()])
+        assert np.median(sec) * 1e3 == pytest.approx(d["solve_median_ms"], rel=1e-12)
+
+
+def test_the_batch_engine_refuses_an_mpc_with_one_line(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "map.h5"
+    r = runner.invoke(
+        app,
+        ["viability", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml"),
+         "--set", "grid.knee_points=3", "--set", "grid.hip_points=3", "--out", str(out)],
+    )  # fmt: skip
+    assert r.exit_code == 2, r.output
+    assert "controller type 'mpc' runs in simulate and run-rig" in r.output
+    assert "Traceback" not in r.output and not out.exists()
+
+
+def test_the_rig_host_runs_the_mpc_with_every_default_non_ideality_without_a_fault(
+    model: Model, paper_dir: Path, tmp_path: Path
+) -> None:
+    from orthosis_cli.rig.config import load_rig_configs
+    from orthosis_cli.rig.run import RigRunSpec, run_rig
+
+    cfg, truth = load_rig_configs(None, None, [], None)
+    law = load_controller(paper_dir / "mpc.yaml", model)
+    summary = run_rig(model, law, RigRunSpec("crouch-to-stand"), cfg, truth, tmp_path / "rig.h5")
+    assert summary["faults"] == [] and summary["device_state"] == "ready"  # disabled at the end, not faulted
+    assert summary["device"]["deadline_misses"] == 0
+    st = summary["solve_time"]
+    assert st["solve_fallbacks"] == 0 and st["solves"] > 400
+    m = summary["metrics"]["truth_left"]
+    assert m["settling_time_s"] is not None and not m["hyperextended"]
