@@ -260,6 +260,26 @@ $(OUT)/rig_plan_track.h5 $(OUT)/rig_plan_track.json &: $(OUT)/plan_track.yaml $(
 	  --set experiments.crouch_to_stand.duration_s=5 --set trace=none \
 	  --out $(OUT)/rig_plan_track.h5 --overwrite --json > $(OUT)/rig_plan_track.json
 
+# beyond the paper: nonlinear MPC, one real-time iteration every 10 ms (configs/paper/mpc.yaml; docs/mpc.md):
+# the crouch, the default grid and the savable map's grid, each map's cells judged to their first failure
+# (the share that stands up is the same, the kinds of failure are the first ones, the map takes a quarter
+# of the time), and the rig with every default non-ideality
+MPC := configs/paper/mpc.yaml
+MPC_STOP := --set judging.stop_at_first_failure=true
+$(OUT)/mpc_sim.h5 $(OUT)/mpc_sim.json &: $(MPC) $(SIMC) $(PAPER_MODEL) $(D)
+	$(ORTHOSIS) simulate --model $(PAPER_MODEL) --controller $(MPC) --config $(SIMC) \
+	  --out $(OUT)/mpc_sim.h5 --overwrite --json > $(OUT)/mpc_sim.json
+$(OUT)/mpc_grid.h5 $(OUT)/mpc_grid.json $(OUT)/mpc_grid.png &: $(MPC) $(VIA) $(PAPER_MODEL) $(D)
+	$(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(MPC) --config $(VIA) $(MPC_STOP) $(DASK_OPT) \
+	  --out $(OUT)/mpc_grid.h5 --plot $(OUT)/mpc_grid.png --overwrite --json > $(OUT)/mpc_grid.json
+$(OUT)/sav_mpc.h5 $(OUT)/sav_mpc.json $(OUT)/sav_mpc.png &: $(MPC) $(VIA) $(PAPER_MODEL) $(OUT)/.set_savable $(D)
+	$(ORTHOSIS) viability --model $(PAPER_MODEL) --controller $(MPC) --config $(VIA) $(SAVABLE_SET) $(MPC_STOP) \
+	  $(DASK_OPT) --out $(OUT)/sav_mpc.h5 --plot $(OUT)/sav_mpc.png --overwrite --json > $(OUT)/sav_mpc.json
+$(OUT)/rig_mpc.h5 $(OUT)/rig_mpc.json &: $(MPC) $(RIGC) $(PAPER_MODEL) $(D)
+	$(ORTHOSIS) run-rig --model $(PAPER_MODEL) --controller $(MPC) -e crouch-to-stand $(RIG) \
+	  --set experiments.crouch_to_stand.duration_s=5 --set trace=none \
+	  --out $(OUT)/rig_mpc.h5 --overwrite --json > $(OUT)/rig_mpc.json
+
 # every compared controller (NAME.yaml in $(OUT)) on the shipped model: the default and the held-out grid,
 # the crouch, J, robustness and the savable map's grid (its fraction of the possible)
 $(OUT)/cmp_%_grid.h5 $(OUT)/cmp_%_grid.json $(OUT)/cmp_%_grid.png: $(OUT)/%.yaml $(VIA) $(PAPER_MODEL) $(D)
@@ -398,7 +418,7 @@ RESULTS = $(addprefix $(OUT)/,manifest.yaml model.h5 analyze_mbc.json analyze_lq
   $(foreach t,mbc lqr,synth_$(t).json analyze_synth_$(t).json sim_synth_$(t).json) \
   sim_mbc.json sim_lqr.json sim_mbc_frictionless.json $(foreach c,mbc lqr,$(foreach m,23 24,sim_$(c)_$(m)kg.json)) \
   viability_mbc.json viability_lqr.json rig_mbc.json rig_lqr.json design_mbc.json design_lqr.json \
-  savable.json library.json rig_plan_track.json \
+  savable.json library.json rig_plan_track.json mpc_sim.json mpc_grid.json sav_mpc.json rig_mpc.json \
   $(foreach c,$(COMPARED),cmp_$(c)_grid.json cmp_$(c)_held.json cmp_$(c)_sim.json cmp_$(c)_analyze.json \
     rob_$(c).json sav_cmp_$(c).json) \
   $(foreach c,$(VARIANTS),$(foreach p,foot nofoot,var_$(p)_$(c)_sim.json var_$(p)_$(c)_grid.json \

@@ -15,13 +15,16 @@ peak torque.  The variants:
 The baseline of the ratios, measured in the same run, is ``vm``.  The issue's aim: a median under
 2 ms and a 99th percentile under the 10 ms period.
 
-Measured 2026-12-24 on this 2-core machine (load about 1, nothing else running), 501 solves each:
+Measured 2026-12-24 on this 2-core machine (load 1.1, nothing else running), the printout:
 
-    shipped: median 1.69 ms, p99 2.43, worst 3.12; 7 QP iterations; 0 fallbacks; settled 0.439 s
-    vm:      median 4.12 ms, p99 5.46, worst 6.47
-    daqp:    median 6.83 ms, p99 10.9, worst 13.3
+        vm: median 4.23 ms, p99 6.42, worst 6.52 ms over 501 solves; 7 QP iterations (median); 0 fallbacks,
+            0 overruns of the 10 ms period; settled 0.439 s, peak 17.09 Nm; median / vm 1.00
+   shipped: median 1.81 ms, p99 4.23, worst 4.56 ms over 501 solves; ...; median / vm 0.43
+      daqp: median 30.12 ms, p99 49.33, worst 59.68 ms over 501 solves; ...; 501 overruns of the 10 ms period;
+            settled 0.467 s, peak 17.09 Nm; median / vm 7.11
 
-(the figures in the docstring are the printout of one run; see docs/mpc.md)
+Both aims are met on a quiet machine, the median narrowly (docs/mpc.md).  The law then solved at the
+last sample too (501 solves); it now solves once a period (500).
 """
 
 from __future__ import annotations

@@ -79,7 +79,7 @@ def test_from_the_crouch_the_mpc_stands_up_within_the_limits(law: MPCLaw, model:
     assert traj.zmp.min() > heel and traj.zmp.max() < toe
     assert not (m.hyperextended or m.zmp_exit or m.destabilised)
     t = law.timing()
-    assert t["solves"] == 501 and t["solve_fallbacks"] == 0
+    assert t["solves"] == 500 and t["solve_fallbacks"] == 0  # one a period of the 5 s
 
 
 def test_the_torque_is_held_between_periods_and_replanned_at_each(law: MPCLaw, model: Model) -> None:
@@ -128,24 +128,70 @@ def test_simulate_json_gives_the_solve_time_distribution_and_the_artefact_keeps_
     r = runner.invoke(app, [*args, "--set", "duration_s=1.0", "--out", str(out), "--json"])
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    assert d["solves"] == 101 and d["period_ms"] == 10.0
+    assert d["solves"] == 100 and d["period_ms"] == 10.0
     assert 0 < d["solve_median_ms"] <= d["solve_p99_ms"] <= d["solve_worst_ms"]
     with h5py.File(out) as fh:
         sec = fh["solves/seconds"][()]
-        assert sec.shape == (101,) and np.all(fh["solves/ok"][()])
+        assert sec.shape == (100,) and np.all(fh["solves/ok"][()])
         assert np.median(sec) * 1e3 == pytest.approx(d["solve_median_ms"], rel=1e-12)
 
 
-def test_the_batch_engine_refuses_an_mpc_with_one_line(paper_dir: Path, tmp_path: Path) -> None:
-    out = tmp_path / "map.h5"
-    r = runner.invoke(
-        app,
-        ["viability", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml"),
-         "--set", "grid.knee_points=3", "--set", "grid.hip_points=3", "--out", str(out)],
-    )  # fmt: skip
+def test_robustness_refuses_an_mpc_with_one_line(paper_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rob.h5"
+    args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+    r = runner.invoke(app, [*args, "--out", str(out)])
     assert r.exit_code == 2, r.output
-    assert "controller type 'mpc' runs in simulate and run-rig" in r.output
+    assert "the compiled batch engine of robustness and design cannot" in r.output
     assert "Traceback" not in r.output and not out.exists()
+
+
+def test_a_viability_map_of_the_mpc_judges_each_cell_as_its_simulation_and_threads_agree(
+    law: MPCLaw, model: Model, paper_dir: Path, tmp_path: Path
+) -> None:
+    from orthosis_cli.sim.viability_store import read_map
+
+    grid = ["--set", "grid.knee_deg=[-23.6,-23.6]", "--set", "grid.hip_deg=[0.0,54.0]", "--set", "grid.knee_points=1"]
+    grid += ["--set", "grid.hip_points=2", "--set", "chunk_cells=1", "--set", "judging.stop_at_first_failure=true"]
+    maps = []
+    for workers in ("1", "2"):  # two threads: each chunk its own solver memory
+        out = tmp_path / f"map{workers}.h5"
+        args = ["viability", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+        r = runner.invoke(app, [*args, *grid, "--workers", workers, "--out", str(out)])
+        assert r.exit_code == 0, r.output
+        maps.append(read_map(out))
+    np.testing.assert_array_equal(maps[0].outcome, maps[1].outcome)
+    np.testing.assert_array_equal(maps[0].maps["settling_time_s"], maps[1].maps["settling_time_s"])
+    # the crouch (hip 54) is viable and settles where its simulation does
+    cfg = load(SimulateConfig, paper_dir / "simulate.yaml", ["integrator.sample_rate_hz=1000"])
+    traj = simulate(model, law, cfg)
+    assert maps[0].outcome[1, 0] == 0
+    assert maps[0].maps["settling_time_s"][1, 0] == pytest.approx(traj.metrics.settling_time_s, abs=1.5e-3)
+
+
+def test_the_sampled_loop_is_rk4_on_plant_accel_with_the_held_torques(law: MPCLaw, model: Model) -> None:
+    from orthosis_cli.sim import kernel, sampled
+    from orthosis_cli.sim.viability import initial_states
+
+    plant = Plant(model)
+    x = initial_states(model, np.array([-23.6]), np.array([54.0]))[0]
+    rec = sampled.run(law, kernel.pack_plant(plant), x, 1e-3, 300)
+    U = rec[:, 17:19]  # the commands held over each step
+
+    def f(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.concatenate([s[3:], plant.accel(s[:3], s[3:], u)])
+
+    X, h = [x.copy()], 1e-3
+    for k in range(300):
+        k1 = f(x, U[k])
+        k2 = f(x + h / 2 * k1, U[k])
+        k3 = f(x + h / 2 * k2, U[k])
+        k4 = f(x + h * k3, U[k])
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        X.append(x.copy())
+    np.testing.assert_allclose(rec[:, :6], np.array(X), rtol=0, atol=1e-10)
+    # the torque changes only at the 10 ms re-plans
+    steps = np.nonzero(np.any(np.abs(np.diff(U, axis=0)) > 1e-9, axis=1))[0] + 1
+    assert set(steps) <= set(range(10, 301, 10)) and len(steps) > 20
 
 
 def test_the_rig_host_runs_the_mpc_with_every_default_non_ideality_without_a_fault(
@@ -160,6 +206,26 @@ def test_the_rig_host_runs_the_mpc_with_every_default_non_ideality_without_a_fau
     assert summary["faults"] == [] and summary["device_state"] == "ready"  # disabled at the end, not faulted
     assert summary["device"]["deadline_misses"] == 0
     st = summary["solve_time"]
-    assert st["solve_fallbacks"] == 0 and st["solves"] > 400
+    # the legs report the same state (rigid coupling): one solve a 10 ms period for both
+    assert st["solve_fallbacks"] == 0 and st["solves"] > 250
     m = summary["metrics"]["truth_left"]
     assert m["settling_time_s"] is not None and not m["hyperextended"]
+
+
+def test_the_report_quotes_the_crouch_and_leaves_out_the_solve_times_of_a_reproducible_run(
+    paper_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from orthosis_cli.report.mpc import section_mpc
+
+    args = ["simulate", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+    r = runner.invoke(app, [*args, "--set", "duration_s=1.0", "--out", str(tmp_path / "mpc_sim.h5"), "--json"])
+    assert r.exit_code == 0, r.output
+    (tmp_path / "mpc_sim.json").write_text(r.stdout)
+    d = json.loads(r.stdout)
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    text = "\n".join(section_mpc(tmp_path))
+    assert f"settled at {d['settling_time_s']:.2f} s" in text
+    assert f"median {d['solve_median_ms']:.2f} ms" in text and "fallbacks to the upright LQR: 0" in text
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    text = "\n".join(section_mpc(tmp_path))
+    assert "100 solves (their times not recorded" in text and " ms, 99th" not in text

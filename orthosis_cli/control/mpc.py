@@ -16,10 +16,10 @@ A controller file::
       interval_s: 0.02
       period_s: 0.01
 
-The law is sampled, not a function of the state: ``simulate`` runs it period by period with the
-torque held (:func:`orthosis_cli.sim.simulate.simulate`), and the rig's host calls it each of its
-periods (a period between re-plans holds the torque).  The compiled batch engine (viability maps,
-robustness, designs) cannot run it; ``analyze`` examines the upright LQR of its terminal cost.
+The law is sampled, not a function of the state: ``simulate`` and ``viability`` run it period by
+period with the torque held (:mod:`orthosis_cli.sim.sampled`), and the rig's host calls it each of its
+periods (a period between re-plans holds the torque).  The compiled batch engine of robustness and
+design cannot run it; ``analyze`` examines the upright LQR of its terminal cost.
 """
 
 from __future__ import annotations
@@ -76,6 +76,9 @@ class MPCParams:
     hyperextension_deg: float = 2.0
     knee_margin_deg: float = 0.5
     zmp_margin_m: float = 0.005
+    #: the path constraints are soft: each violation costs ``slack_l1`` |s| + ``slack_l2`` s^2 (an exact penalty)
+    slack_l1: float = 1.0e3
+    slack_l2: float = 1.0e5
     Q: Matrix = diagonal((1000.0, 1000.0, 1000.0, 20.0, 20.0, 20.0))
     R: Matrix = diagonal((10.0, 10.0))
     terminal_friction_mode: str = "viscous"
@@ -99,6 +102,8 @@ class MPCParams:
         positive(self.hyperextension_deg, "hyperextension_deg")
         non_negative(self.knee_margin_deg, "knee_margin_deg")
         non_negative(self.zmp_margin_m, "zmp_margin_m")
+        positive(self.slack_l1, "slack_l1")
+        positive(self.slack_l2, "slack_l2")
         positive_definite(self.Q, 6, "Q")
         positive_definite(self.R, 2, "R")
         require(
@@ -166,7 +171,8 @@ class MPCLaw:
     def __init__(self, model: Model, params: MPCParams) -> None:
         from orthosis_cli.control.rti import RTI, Problem  # CasADi is loaded only by a law that needs it
 
-        self.params = p = params
+        self.model, self.params = model, params
+        p = params
         self.period_s = p.period_s
         self.rti = RTI(
             model,
@@ -174,13 +180,24 @@ class MPCLaw:
                 intervals=p.intervals, interval_s=p.interval_s, substeps=p.substeps,
                 torque_limit_nm=p.torque_limit_nm, hyperextension_rad=math.radians(p.hyperextension_deg),
                 knee_margin_rad=math.radians(p.knee_margin_deg), zmp_margin_m=p.zmp_margin_m,
+                slack_l1=p.slack_l1, slack_l2=p.slack_l2,
                 Q=np.array(p.Q, dtype=float), R=np.array(p.R, dtype=float),
                 terminal_friction_mode=p.terminal_friction_mode, plant=p.plant, qp=p.solver.qp,
                 qp_inf=p.solver.inf_bound, qp_max_iter=p.solver.max_iter, compile=p.solver.compile,
             ),
         )  # fmt: skip
         self.K_upright = self.rti.K_upright
+        #: every command's bound, Nm
+        self.torque_limit_nm = p.torque_limit_nm
         self.reset()
+
+    def __reduce__(self) -> tuple[Any, tuple[Model, MPCParams]]:
+        # a worker process makes its own solver (the compiled linearisation comes from the disk cache)
+        return (MPCLaw, (self.model, self.params))
+
+    def fresh(self) -> MPCLaw:
+        """A law of the same parameters with its own solver memory (one per thread: CasADi's is not shared)."""
+        return MPCLaw(self.model, self.params)
 
     def reset(self) -> None:
         """Forget the guesses, the held torques and the record (a new run)."""
@@ -201,10 +218,10 @@ class MPCLaw:
                 f"mpc: a solve took {step.seconds * 1e3:.2f} ms, longer than the period of "
                 f"{self.period_s * 1e3:g} ms (overrun: fault)"
             )
-        if step.ok:
-            return self.rti.first_torque(step.z)
         lim = self.params.torque_limit_nm
-        return np.clip(-self.K_upright @ (x - X_UPRIGHT_ARRAY), -lim, lim)
+        # an interior-point solution may sit a rounding error past its bound: the command never does
+        u = self.rti.first_torque(step.z) if step.ok else -self.K_upright @ (x - X_UPRIGHT_ARRAY)
+        return np.clip(u, -lim, lim)
 
     def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None, t: ArrayLike | None = None) -> Array:
         """The held torques (..., 2): re-planned from these states when ``t`` starts a new period.
@@ -215,7 +232,8 @@ class MPCLaw:
         Parameters
         ----------
         q, qd : array_like
-            Joint angles (rad) and velocities (rad/s), shape (..., 3): one problem per leading index.
+            Joint angles (rad) and velocities (rad/s), shape (..., 3): one problem per leading index
+            (one for all when they are equal).
         z : array_like, optional
             Not used (the law has no integrator states).
         t : array_like, optional
@@ -235,7 +253,11 @@ class MPCLaw:
             self._interval = interval
             self._period = period
             when = period * self.period_s if tt is None else tt
-            self._u = np.array([self._solve(i, leg, when) for i, leg in enumerate(legs)])
+            if len(legs) > 1 and np.all(legs == legs[0]):
+                # legs that report the same state (the rig's rigid coupling) have the same problem: one solve
+                self._u = np.repeat(self._solve(0, legs[0], when)[None], len(legs), axis=0)
+            else:
+                self._u = np.array([self._solve(i, leg, when) for i, leg in enumerate(legs)])
         return self._u.reshape(*shape, 2).copy()
 
     def timing(self) -> dict[str, Any]:
@@ -281,6 +303,8 @@ class MPCLaw:
     def pack(self, c: Array, layout: Mapping[str, int]) -> None:
         """Refused: the compiled engine runs laws of the state, and this one solves an OCP each period.
 
+        (``viability`` does not pack it: :mod:`orthosis_cli.sim.sampled` runs it period by period.)
+
         Parameters
         ----------
         c : ndarray
@@ -289,8 +313,8 @@ class MPCLaw:
             Its offsets and codes.
         """
         raise ConfigError(
-            "controller type 'mpc' runs in simulate and run-rig; the batch engine (viability, robustness, "
-            "design, savable's comparisons) cannot run it yet"
+            "controller type 'mpc' re-plans each period: simulate, viability and run-rig run it period by period; "
+            "the compiled batch engine of robustness and design cannot"
         )
 
 

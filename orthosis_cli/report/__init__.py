@@ -39,6 +39,7 @@ def sections() -> tuple[Callable[[Path], list[str]], ...]:
     from orthosis_cli.report import (
         design,
         model,
+        mpc,
         paper_numbers,
         recover,
         rig,
@@ -68,6 +69,7 @@ def sections() -> tuple[Callable[[Path], list[str]], ...]:
         sect5.section,
         paper_numbers.section,
         savable.section_savable,
+        mpc.section_mpc,
     )
 
 

@@ -65,22 +65,23 @@ def section_savable(out: Path) -> list[str]:
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     m = manifest.load(out)
-    for structure, rows in m.by_structure().items():
-        for name, label in rows:
-            vpath = m.path(out, "savable_grid", name=name)
-            if not vpath.exists():
-                continue
-            saved = stood_up(vpath)
-            if saved.shape != smap.outcome.shape:
-                continue
-            both = int((saved & savable).sum())
-            wrong = int((saved & (smap.outcome == SavableOutcome.INFEASIBLE)).sum())
-            limbo = int((saved & np.isin(smap.outcome, (SavableOutcome.UNDECIDED, SavableOutcome.UNVERIFIED))).sum())
-            share = f"{100 * both / n_sav:.1f}% ({both} of {n_sav})" if n_sav else "n/a"
-            png = vpath.with_suffix(".png")
-            link = f"[map]({png.name})" if png.exists() else ""
-            row = f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {limbo} | {link} |"
-            lines.append(row)
+    # the compared controllers, then the MPC (beyond them: the batch engine's robustness and design cannot run it)
+    entries = [(s, lab, m.path(out, "savable_grid", name=n)) for s, rows in m.by_structure().items() for n, lab in rows]
+    entries.append(("MPC", "nonlinear MPC, one real-time iteration every 10 ms", out / "sav_mpc.h5"))
+    for structure, label, vpath in entries:
+        if not vpath.exists():
+            continue
+        saved = stood_up(vpath)
+        if saved.shape != smap.outcome.shape:
+            continue
+        both = int((saved & savable).sum())
+        wrong = int((saved & (smap.outcome == SavableOutcome.INFEASIBLE)).sum())
+        limbo = int((saved & np.isin(smap.outcome, (SavableOutcome.UNDECIDED, SavableOutcome.UNVERIFIED))).sum())
+        share = f"{100 * both / n_sav:.1f}% ({both} of {n_sav})" if n_sav else "n/a"
+        png = vpath.with_suffix(".png")
+        link = f"[map]({png.name})" if png.exists() else ""
+        row = f"| {structure} | {label} | {100 * saved.mean():.1f}% | {share} | {wrong} | {limbo} | {link} |"
+        lines.append(row)
     lines += [
         "",
         "A start a controller stands up within the limit is a feasible point of its savable problem, so the infeasible "

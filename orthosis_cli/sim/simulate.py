@@ -26,7 +26,7 @@ from orthosis_cli.control.controllers import Controller, for_start
 from orthosis_cli.errors import ArtefactError, ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.sim import kernel
+from orthosis_cli.sim import kernel, sampled
 from orthosis_cli.sim.integrate import ClosedLoop
 from orthosis_cli.sim.metrics import Metrics, MetricThresholds, trajectory_metrics
 from orthosis_cli.sim.scenario import Scenario
@@ -237,7 +237,7 @@ def simulate(model: Model, controller: Controller, cfg: SimulateConfig = Simulat
     loop = ClosedLoop(Plant(model, cfg.plant), controller)
     t = sample_times(cfg)
     solves: dict[str, Array] = {}
-    if getattr(controller, "period_s", None) is not None:
+    if sampled.is_sampled(controller):
         X, U = sampled_states(loop, x0, cfg)
         out = loop.outputs_of(X, U)
         solves = solve_record(controller)
@@ -272,9 +272,8 @@ def sampled_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> tuple[Ar
     """States at :func:`sample_times` (T, 6) and the torques held at each (T, 2), for a sampled law.
 
     The law (one with a ``period_s``: the MPC) is asked for its torques at the start of each of its
-    periods, from the state there, and the plant runs with them held: RK4 at ``integrator.dt_s`` on
-    :meth:`Plant.accel <orthosis_cli.model.plant.Plant.accel>` (the numpy path; the law is not a
-    function of the state, so the compiled closed loop cannot run it).
+    periods, from the state there, and the compiled plant runs with them held
+    (:func:`orthosis_cli.sim.sampled.run`; ``tests/test_mpc.py`` pins it to RK4 on ``Plant.accel``).
 
     Parameters
     ----------
@@ -286,43 +285,13 @@ def sampled_states(loop: ClosedLoop, x0: Array, cfg: SimulateConfig) -> tuple[Ar
         Horizon, integrator (``rk4``; its step must divide the law's period) and sample rate.
     """
     s = cfg.integrator
-    period = float(loop.controller.period_s)  # type: ignore[attr-defined]
     if s.method != "rk4":
         raise ConfigError(f"integrator.method: a sampled law ({loop.controller.name}) runs on rk4, got {s.method}")
-    per_period = period / s.dt_s
-    if abs(per_period - round(per_period)) > 1e-9 or round(per_period) < 1:
-        raise ConfigError(
-            f"integrator.dt_s: must divide the {loop.controller.name} law's period {period:g} s, got {s.dt_s:g}"
-        )
+    sampled.steps_per_period(loop.controller, s.dt_s, "integrator.dt_s")
     every = round(1.0 / (s.sample_rate_hz * s.dt_s))
     n_steps = (len(sample_times(cfg)) - 1) * every
-    plant, k_period = loop.plant, round(per_period)
-    reset = getattr(loop.controller, "reset", None)
-    if reset is not None:
-        reset()  # a new run: no guess or record of an earlier one
-    x = np.asarray(x0, dtype=float)[:6].copy()
-    X, U = [x.copy()], []
-    u = np.zeros(2)
-    h, h2 = s.dt_s, 0.5 * s.dt_s
-
-    def f(xs: Array) -> Array:
-        return np.concatenate([xs[3:], plant.accel(xs[:3], xs[3:], u)])
-
-    for k in range(n_steps + 1):
-        if k % k_period == 0:
-            u = np.asarray(loop.controller.torques(x[:3], x[3:], None, k * h), dtype=float)
-        if k % every == 0:
-            U.append(u.copy())
-        if k == n_steps:
-            break
-        k1 = f(x)
-        k2 = f(x + h2 * k1)
-        k3 = f(x + h2 * k2)
-        k4 = f(x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if (k + 1) % every == 0:
-            X.append(x.copy())
-    return np.array(X), np.array(U)
+    rec = sampled.run(loop.controller, kernel.pack_plant(loop.plant), x0, s.dt_s, n_steps)[::every]
+    return rec[:, :6], rec[:, 17:19]
 
 
 def solve_record(controller: Controller) -> dict[str, Array]:

@@ -28,7 +28,7 @@ from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
-from orthosis_cli.sim import batch, integrate, kernel, verdict
+from orthosis_cli.sim import batch, integrate, kernel, sampled, verdict
 from orthosis_cli.sim.metrics import MetricThresholds, compute
 from orthosis_cli.sim.scenario import Scenario
 
@@ -247,6 +247,8 @@ class ChunkTask:
     settings: Array
     cfg: ViabilityConfig
     ci: Array | None = None
+    #: a sampled law (the MPC), run period by period (:mod:`orthosis_cli.sim.sampled`); ``controller`` is empty
+    law: Any = None
 
     @classmethod
     def of(
@@ -269,6 +271,8 @@ class ChunkTask:
         cfg : ViabilityConfig
             The map's config.
         """
+        if sampled.is_sampled(controller):
+            return cls(index, X0, plant, np.zeros(0), settings, cfg, law=controller)
         C, ci = kernel.pack_for_starts(controller, X0)
         if C.shape[0] == 1:
             return cls(index, X0, plant, C[0], settings, cfg)
@@ -286,6 +290,13 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
     ok = ~np.isnan(task.X0[:, 0])
     X0 = task.X0[ok]
     n = X0.shape[0]
+    if task.law is not None:
+        a = task.law.model.params.assumptions
+        cfg = task.cfg
+        raw = sampled.cells(
+            task.law, task.plant, X0, task.settings, cfg.thresholds, (a.support_heel_m, a.support_toe_m)
+        )
+        return task.index, classify(raw, task.X0, cfg)
     R, ri = batch.nominal(n)
     one = np.zeros(n, dtype=np.int64)
     C = task.controller[None, :] if task.ci is None else task.controller

@@ -1,0 +1,97 @@
+"""Nonlinear MPC (`configs/paper/mpc.yaml`): the crouch, the default grid beside plan and track, the rig."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orthosis_cli.report import manifest
+from orthosis_cli.report.common import TORQUE_LIMIT_NM, json_of, ms, stood_up
+
+
+def _solves(d: dict[str, Any]) -> str:
+    from orthosis_cli.artefacts import reproducible
+
+    fallbacks = f"fallbacks to the upright LQR: {d['solve_fallbacks']}"
+    if reproducible():  # the solve times are wall times: left out, as every wall time of a reproducible run
+        return f"{d['solves']} solves (their times not recorded; {fallbacks})"
+    return (
+        f"{d['solves']} solves, median {d['solve_median_ms']:.2f} ms, 99th percentile {d['solve_p99_ms']:.2f} ms, "
+        f"worst {d['solve_worst_ms']:.2f} ms against the {d['period_ms']:g} ms period (overruns: "
+        f"{d['solve_overruns']}; {fallbacks})"
+    )
+
+
+def section_mpc(out: Path) -> list[str]:
+    """The MPC's crouch, its default-grid map beside plan and track's, its rig run and its solve times.
+
+    Reads ``mpc_sim.json``, ``mpc_grid.h5``, ``rig_mpc.json`` and plan and track's ``grid`` map; empty when the
+    folder has no ``mpc_sim.json``.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    """
+    sim = json_of(out, "mpc_sim")
+    if sim is None:
+        return []
+    lines = [
+        "",
+        "## Beyond the paper: nonlinear MPC (`type: mpc`, configs/paper/mpc.yaml, docs/mpc.md)",
+        "",
+        "One real-time iteration (a Gauss-Newton SQP step, HPIPM) every 10 ms of the stand-up's optimal-control "
+        "problem over the next 0.5 s, from the measured state, within the torque limit, the knee threshold and the "
+        "support region (soft, each less a margin); the upright LQR's cost-to-go ends the horizon.",
+        "",
+        f"- The crouch of Sect. 4.1 (mpc_sim.h5): settled at {ms(sim['settling_time_s'])}, peak torque "
+        f"{sim['peak_torque_nm']:.2f} Nm, knee at most {sim['peak_knee_hyperextension_deg']:.2f} deg, ZMP "
+        f"{1000 * sim['zmp_min_m']:.1f}..{1000 * sim['zmp_max_m']:.1f} mm; {_solves(sim)}.",
+    ]
+    grid = out / "mpc_grid.h5"
+    if grid.exists():
+        track = manifest.load(out).path(out, "grid", name="plan_track")
+        mine = stood_up(grid)
+        line = (
+            f"- The default grid (mpc_grid.h5, [map](mpc_grid.png), each cell judged to its first failure): "
+            f"{100 * mine.mean():.1f}% of the cells stood up (viable, settled, within {TORQUE_LIMIT_NM:g} Nm)"
+        )
+        if track.exists():
+            theirs = stood_up(track)
+            if theirs.shape == mine.shape:
+                from orthosis_cli.sim.viability_store import read_map
+
+                g = read_map(grid)
+                K, H = np.meshgrid(g.knee_deg, g.hip_deg)
+                lost = theirs & ~mine
+                line += (
+                    f", against plan and track's {100 * theirs.mean():.1f}%: plan and track stands up "
+                    f"{int(lost.sum())} cells the MPC does not, the MPC {int((mine & ~theirs).sum())} that plan "
+                    "and track does not"
+                )
+                if lost.any():
+                    line += (
+                        f" (those cells: knee {K[lost].min():.1f}..{K[lost].max():.1f} deg, median hip "
+                        f"{np.median(H[lost]):.1f} deg; where and why: docs/mpc.md)"
+                    )
+        lines.append(line + ".")
+    rig = json_of(out, "rig_mpc")
+    if rig is not None:
+        r = rig["metrics"]["truth_left"]
+        faults = rig.get("faults") or []
+        dev = rig.get("device", {})
+        lines.append(
+            "- The virtual rig (rig_mpc.h5, Sect. 4.1's crouch, 5 s, the default non-idealities of "
+            f"`configs/rig/truth.yaml`, {rig['timing']} at {rig['control_rate_hz']:g} Hz, the torque held over the "
+            f"periods between re-plans): device {rig['device_state']}, {len(faults)} "
+            f"fault{'' if len(faults) == 1 else 's'}, {dev.get('missed_command_periods', 0)} missed command periods; "
+            f"settled at {ms(r['settling_time_s'])}, the largest joint error at the end {r['final_error_deg']:.2f} "
+            f"deg, peak torque {r['peak_torque_nm']:.2f} Nm; {_solves(rig['solve_time'])}."
+        )
+    lines.append(
+        "- Not run: robustness and the design search (the batch engine perturbs and searches compiled laws of "
+        "the state; a law that solves an optimal-control problem each period runs period by period)."
+    )
+    return lines
