@@ -229,3 +229,14 @@ def test_the_report_quotes_the_crouch_and_leaves_out_the_solve_times_of_a_reprod
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
     text = "\n".join(section_mpc(tmp_path))
     assert "100 solves (their times not recorded" in text and " ms, 99th" not in text
+
+
+def test_more_sqp_iterations_a_period_bring_the_first_torque_to_the_converged_one(
+    model: Model, params: MPCParams
+) -> None:
+    def first(n: int) -> np.ndarray:
+        sv = dataclasses.replace(params.solver, sqp_iterations=n, sqp_step_tol=1e-12)
+        return MPCLaw(model, dataclasses.replace(params, solver=sv)).torques(np.array([1.64, -0.41, 0.94]), np.zeros(3))
+
+    converged = first(30)
+    assert np.abs(first(3) - converged).max() < np.abs(first(1) - converged).max()

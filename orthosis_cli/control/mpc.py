@@ -50,16 +50,21 @@ class MPCSolver:
     ``qp``: ``hpipm`` (the stage-structured interior-point method), ``daqp`` or ``qrqp`` (general sparse
     or dense QPs, slower: ``benchmarks/bench_mpc_rti.py``).  ``inf_bound`` replaces an infinite bound for HPIPM.
     ``compile``: generate the linearisation as C and compile it once (cached by its digest; needs a C
-    compiler), else CasADi's virtual machine evaluates it, about 12x slower.
+    compiler), else CasADi's virtual machine evaluates it (about 12x slower; a whole step 2.3x).
     """
 
     qp: Literal["hpipm", "daqp", "qrqp"] = "hpipm"
     max_iter: int = 100
+    #: SQP steps a period at most (1: the real-time iteration); fewer when a step moves no value by ``sqp_step_tol``
+    sqp_iterations: int = 1
+    sqp_step_tol: float = 1.0e-3
     inf_bound: float = 1.0e4
     compile: bool = True
 
     def __post_init__(self) -> None:
         require(self.max_iter >= 1, "max_iter", f"must be >= 1, got {self.max_iter!r}")
+        require(self.sqp_iterations >= 1, "sqp_iterations", f"must be >= 1, got {self.sqp_iterations!r}")
+        positive(self.sqp_step_tol, "sqp_step_tol")
         positive(self.inf_bound, "inf_bound")
 
 
@@ -210,12 +215,18 @@ class MPCLaw:
     def _solve(self, leg: int, x: Array, t: float) -> Array:
         if leg >= len(self._z):
             self._z.append(self.rti.initial(x))
-        step = self.rti.step(self._z[leg], x)
-        self._z[leg] = step.z
-        self.solves.append(Solve(t, leg, step.seconds, step.iterations, step.ok))
-        if step.seconds > self.period_s and self.params.overrun == "fault":
+        seconds, iterations, sv = 0.0, 0, self.params.solver
+        for _ in range(sv.sqp_iterations):
+            step = self.rti.step(self._z[leg], x)
+            moved = float(np.abs(step.z - self._z[leg]).max())
+            self._z[leg] = step.z
+            seconds, iterations = seconds + step.seconds, iterations + step.iterations
+            if not step.ok or moved < sv.sqp_step_tol:
+                break
+        self.solves.append(Solve(t, leg, seconds, iterations, step.ok))
+        if seconds > self.period_s and self.params.overrun == "fault":
             raise RigError(
-                f"mpc: a solve took {step.seconds * 1e3:.2f} ms, longer than the period of "
+                f"mpc: a solve took {seconds * 1e3:.2f} ms, longer than the period of "
                 f"{self.period_s * 1e3:g} ms (overrun: fault)"
             )
         lim = self.params.torque_limit_nm

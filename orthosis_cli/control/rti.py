@@ -11,16 +11,20 @@ HPIPM reads).  The constraints, stage by stage:
   (:func:`~orthosis_cli.model.symbolic.dynamics_function`, the same ``Plant.accel``);
 * :math:`|u_k| \le u_{max}`, and :math:`x_0` the measured state.
 
-The cost is :math:`\sum_k \Delta\,(\|x_k - x_{up}\|_Q^2 + \|u_k\|_R^2) + \|x_N - x_{up}\|_P^2`, with
-:math:`P` the upright LQR's cost-to-go.  It is quadratic, so the Gauss-Newton Hessian is exact and
-constant; one iteration linearises the constraints at the current guess (one call of a compiled
-function) and solves the QP of the step.  A period's guess is the previous solution, shifted by one
-interval when the horizon has moved on by one.
+The path constraints are soft: each row has a slack :math:`s \ge 0` (a stage's controls are the two
+torques and the four slacks) that costs :math:`l_1 s + l_2 s^2`.  With them hard, the QP failed at most
+periods of the Sect. 4.1 crouch once the margins were added.
 
-Measured (``benchmarks/bench_mpc_rti.py``): HPIPM solves the stage-structured QP in about 1 ms where
-the dense active-set daqp took 7 ms and qrqp 125 ms; the linearisation is 12x faster compiled to C
-than in CasADi's virtual machine.  HPIPM needs finite bounds (``qp_inf``): at CasADi's default of 1e8 it
-did not converge.
+The cost is :math:`\sum_k \Delta\,(\|x_k - x_{up}\|_Q^2 + \|u_k\|_R^2) + \|x_N - x_{up}\|_P^2`, with
+:math:`P` the upright LQR's cost-to-go.  It is quadratic, so the Gauss-Newton Hessian (the constraints'
+curvature left out) is the cost's own and constant; one iteration linearises the constraints at the
+current guess (one call of a compiled function) and solves the QP of the step.  A period's guess is
+the previous solution, shifted by one interval when the horizon has moved on by one.
+
+Measured (``benchmarks/bench_mpc_rti.py``, docs/mpc.md): a period's step takes a median of 1.8 ms with
+HPIPM on the stage-structured QP and 30 ms with the dense daqp; the linearisation alone is about 12x
+faster compiled to C than in CasADi's virtual machine (0.2 against 2.5 ms).  HPIPM needs finite
+bounds (``qp_inf``): at CasADi's default of 1e8 it did not converge.
 """
 
 from __future__ import annotations
