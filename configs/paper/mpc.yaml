@@ -28,8 +28,9 @@ mpc:
   solver:
     qp: hpipm                 # stage-structured interior point (a step with daqp: 17x slower here)
     max_iter: 100             # the QP's iterations
-    sqp_iterations: 1         # SQP steps a period: 1 is the real-time iteration (3: 36.1% of the default
-    sqp_step_tol: 1.0e-3      #   grid stood up, not 30.3%, at about 4x the solve time; docs/mpc.md)
+    sqp_iterations: 1         # SQP steps a period at most: 1 is the real-time iteration (3: 35.9% of the
+    sqp_step_tol: 0.05        #   default grid viable, not 30.3%, at 2.7x the median solve time; docs/mpc.md);
+                              #   fewer once a step moves the torque to apply by less than this, Nm
     inf_bound: 1.0e4          # HPIPM's stand-in for an infinite bound (at 1e8 it did not converge)
     compile: true             # the linearisation compiled to C once (cached), 12x CasADi's VM
   overrun: count              # a solve longer than period_s is counted; 'fault' stops the run

@@ -55,9 +55,10 @@ class MPCSolver:
 
     qp: Literal["hpipm", "daqp", "qrqp"] = "hpipm"
     max_iter: int = 100
-    #: SQP steps a period at most (1: the real-time iteration); fewer when a step moves no value by ``sqp_step_tol``
+    #: SQP steps a period at most (1: the real-time iteration); fewer once a step moves the torque to apply by
+    #: less than ``sqp_step_tol`` Nm
     sqp_iterations: int = 1
-    sqp_step_tol: float = 1.0e-3
+    sqp_step_tol: float = 0.05
     inf_bound: float = 1.0e4
     compile: bool = True
 
@@ -218,7 +219,7 @@ class MPCLaw:
         seconds, iterations, sv = 0.0, 0, self.params.solver
         for _ in range(sv.sqp_iterations):
             step = self.rti.step(self._z[leg], x)
-            moved = float(np.abs(step.z - self._z[leg]).max())
+            moved = float(np.abs(self.rti.first_torque(step.z) - self.rti.first_torque(self._z[leg])).max())
             self._z[leg] = step.z
             seconds, iterations = seconds + step.seconds, iterations + step.iterations
             if not step.ok or moved < sv.sqp_step_tol:
