@@ -36,6 +36,7 @@ from orthosis_cli.config import Matrix, diagonal, non_negative, positive, positi
 from orthosis_cli.control import kinds
 from orthosis_cli.control.controllers import ControllerSpec
 from orthosis_cli.control.linearize import FRICTION_MODES
+from orthosis_cli.control.tracking import X_UPRIGHT
 from orthosis_cli.errors import ConfigError, RigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import PlantOptions
@@ -232,7 +233,7 @@ class MPCLaw:
             )
         lim = self.params.torque_limit_nm
         # an interior-point solution may sit a rounding error past its bound: the command never does
-        u = self.rti.first_torque(step.z) if step.ok else -self.K_upright @ (x - X_UPRIGHT_ARRAY)
+        u = self.rti.first_torque(step.z) if step.ok else -self.K_upright @ (x - X_UPRIGHT)
         return np.clip(u, -lim, lim)
 
     def torques(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike | None = None, t: ArrayLike | None = None) -> Array:
@@ -328,9 +329,6 @@ class MPCLaw:
             "controller type 'mpc' re-plans each period: simulate, viability and run-rig run it period by period; "
             "the compiled batch engine of robustness and design cannot"
         )
-
-
-X_UPRIGHT_ARRAY = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def _make(spec: ControllerSpec, model: Model) -> MPCLaw:

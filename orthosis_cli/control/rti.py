@@ -30,7 +30,6 @@ bounds (``qp_inf``): at CasADi's default of 1e8 it did not converge.
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import shutil
 import subprocess
@@ -46,6 +45,7 @@ from numpy.typing import NDArray
 
 from orthosis_cli.control.linearize import linear_plant
 from orthosis_cli.control.lqr import lqr_gain, open_loop
+from orthosis_cli.control.tracking import X_UPRIGHT
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant, PlantOptions
@@ -53,8 +53,6 @@ from orthosis_cli.model.symbolic import dynamics_function
 
 Array = NDArray[Any]
 
-#: upright at rest: the state the MPC regulates to
-X_UPRIGHT = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
 NX, NT, NG = 6, 2, 4
 #: a stage's controls: the two torques, then a slack for each path constraint
 NU = NT + NG
