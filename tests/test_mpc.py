@@ -240,3 +240,18 @@ def test_more_sqp_iterations_a_period_bring_the_first_torque_to_the_converged_on
 
     converged = first(30)
     assert np.abs(first(3) - converged).max() < np.abs(first(1) - converged).max()
+
+
+def test_every_controller_module_imports_first_in_a_fresh_interpreter() -> None:
+    # controllers.py registers the kinds beyond the paper's by importing their modules at its end: a module
+    # that one of them imports at its top, imported first, must not meet a partly initialised controllers
+    import subprocess
+    import sys
+
+    control = Path(__file__).resolve().parent.parent / "orthosis_cli" / "control"
+    names = sorted(p.stem for p in control.glob("*.py") if p.stem != "__init__")
+    assert {"controllers", "mpc", "rti", "tracking", "linearize"} <= set(names)
+    code = "import importlib, sys\nfor n in sys.argv[1:]:\n    importlib.import_module('orthosis_cli.control.' + n)\n"
+    for name in names:
+        r = subprocess.run([sys.executable, "-c", code, name], capture_output=True, text=True)
+        assert r.returncode == 0, f"{name}: {r.stderr.strip().splitlines()[-1]}"

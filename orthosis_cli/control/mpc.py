@@ -35,13 +35,15 @@ from numpy.typing import ArrayLike, NDArray
 from orthosis_cli.config import Matrix, diagonal, non_negative, positive, positive_definite, require
 from orthosis_cli.control import kinds
 from orthosis_cli.control.controllers import ControllerSpec
-from orthosis_cli.control.linearize import FRICTION_MODES
-from orthosis_cli.control.tracking import X_UPRIGHT
 from orthosis_cli.errors import ConfigError, RigError
 from orthosis_cli.model import Model
+from orthosis_cli.model.model import Q0
 from orthosis_cli.model.plant import PlantOptions
 
 Array = NDArray[Any]
+
+#: upright at rest: the state the MPC regulates to (tracking.py's is not importable here: it imports controllers)
+X_UPRIGHT = np.concatenate([Q0, np.zeros(3)])
 
 
 @dataclass(frozen=True)
@@ -113,6 +115,9 @@ class MPCParams:
         positive(self.slack_l2, "slack_l2")
         positive_definite(self.Q, 6, "Q")
         positive_definite(self.R, 2, "R")
+        # here, not at the top: linearize imports controllers, which registers this kind on import
+        from orthosis_cli.control.linearize import FRICTION_MODES
+
         require(
             self.terminal_friction_mode in FRICTION_MODES,
             "terminal_friction_mode",

@@ -45,13 +45,16 @@ from numpy.typing import NDArray
 
 from orthosis_cli.control.linearize import linear_plant
 from orthosis_cli.control.lqr import lqr_gain, open_loop
-from orthosis_cli.control.tracking import X_UPRIGHT
 from orthosis_cli.errors import ConfigError
 from orthosis_cli.model import Model
+from orthosis_cli.model.model import Q0
 from orthosis_cli.model.plant import Plant, PlantOptions
 from orthosis_cli.model.symbolic import dynamics_function
 
 Array = NDArray[Any]
+
+#: upright at rest: the state the MPC regulates to (tracking.py's is not importable here: it imports controllers)
+X_UPRIGHT = np.concatenate([Q0, np.zeros(3)])
 
 NX, NT, NG = 6, 2, 4
 #: a stage's controls: the two torques, then a slack for each path constraint
