@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from orthosis_cli.config import Matrix, diagonal, non_negative, positive, positive_definite, require
 from orthosis_cli.control import kinds
-from orthosis_cli.control.controllers import ControllerSpec
+from orthosis_cli.control.controllers import ControllerSpec, StaticLaw
 from orthosis_cli.errors import ConfigError, RigError
 from orthosis_cli.model import Model
 from orthosis_cli.model.model import Q0
@@ -166,7 +166,7 @@ def timing(seconds: ArrayLike, iterations: ArrayLike, ok: ArrayLike, period_s: f
     }
 
 
-class MPCLaw:
+class MPCLaw(StaticLaw):
     """The law: one RTI per leg and period, the torque held in between.
 
     Parameters
@@ -178,7 +178,6 @@ class MPCLaw:
     """
 
     name = "mpc"
-    n_states = 0
 
     def __init__(self, model: Model, params: MPCParams) -> None:
         from orthosis_cli.control.rti import RTI, Problem  # CasADi is loaded only by a law that needs it
@@ -292,26 +291,6 @@ class MPCLaw:
             Not used.
         """
         return {}
-
-    def state_rate(self, q: ArrayLike, qd: ArrayLike, z: ArrayLike, u: ArrayLike) -> Array:
-        """No integrator states: an empty rate.
-
-        Parameters
-        ----------
-        q, qd, z, u : array_like
-            Not used.
-        """
-        return np.zeros((*np.shape(q)[:-1], 0))
-
-    def clamp_states(self, z: ArrayLike) -> Array:
-        """No integrator states: ``z`` unchanged.
-
-        Parameters
-        ----------
-        z : array_like
-            Not used.
-        """
-        return np.asarray(z, dtype=float)
 
     def jacobians(self) -> tuple[Array, Array]:
         """P and D of the upright LQR of the terminal cost (what ``analyze`` linearises)."""
