@@ -23,10 +23,16 @@ endif
 # The robust viability maps (P(viable) over model draws): coarse by default, ROBUST=fine for the
 # 13 x 33 grid and 200 draws of configs/paper/robustness.yaml (about 40 s per controller on 2 cores).
 ROBUST ?= coarse
+# The MPC runs period by period (about 500 solves a run): coarse, every second level of each sweep (and 4
+# repetitions, 50 draws, 25 pushes); ROBUST=fine, the compared controllers' sweeps (about 6 min on 2 cores).
 ifeq ($(ROBUST),fine)
 ROBUST_SET :=
+MPC_ROBUST_SET :=
 else
 ROBUST_SET := --set map.grid.knee_points=7 --set map.grid.hip_points=17 --set map.draws=50
+MPC_ROBUST_SET := $(foreach c,model sensor_noise torque_noise lag delay,--set criteria.$(c).levels=11) \
+  --set criteria.sensor_noise.repetitions=4 --set criteria.torque_noise.repetitions=4 \
+  --set criteria.identified.draws=50 --set criteria.pushes.runs=25
 endif
 # The savable map (orthosis savable, trajectory optimisation per start): coarse by default (a 5 x 9 grid
 # over the same ranges), SAVABLE=fine for the 13 x 33 grid of configs/paper/savable.yaml (see
@@ -280,6 +286,10 @@ $(OUT)/rig_mpc.h5 $(OUT)/rig_mpc.json &: $(MPC) $(RIGC) $(PAPER_MODEL) $(D)
 	  --set experiments.crouch_to_stand.duration_s=5 --set trace=none \
 	  --out $(OUT)/rig_mpc.h5 --overwrite --json > $(OUT)/rig_mpc.json
 
+$(OUT)/rob_mpc.h5 $(OUT)/rob_mpc.json &: $(MPC) $(ROBC) $(PAPER_MODEL) $(OUT)/.set_robust $(D)
+	$(ORTHOSIS) robustness --model $(PAPER_MODEL) --controller $(MPC) --config $(ROBC) $(MPC_ROBUST_SET) $(DASK_OPT) \
+	  --out $(OUT)/rob_mpc.h5 --overwrite --json > $(OUT)/rob_mpc.json
+
 # every compared controller (NAME.yaml in $(OUT)) on the shipped model: the default and the held-out grid,
 # the crouch, J, robustness and the savable map's grid (its fraction of the possible)
 $(OUT)/cmp_%_grid.h5 $(OUT)/cmp_%_grid.json $(OUT)/cmp_%_grid.png: $(OUT)/%.yaml $(VIA) $(PAPER_MODEL) $(D)
@@ -418,7 +428,7 @@ RESULTS = $(addprefix $(OUT)/,manifest.yaml model.h5 analyze_mbc.json analyze_lq
   $(foreach t,mbc lqr,synth_$(t).json analyze_synth_$(t).json sim_synth_$(t).json) \
   sim_mbc.json sim_lqr.json sim_mbc_frictionless.json $(foreach c,mbc lqr,$(foreach m,23 24,sim_$(c)_$(m)kg.json)) \
   viability_mbc.json viability_lqr.json rig_mbc.json rig_lqr.json design_mbc.json design_lqr.json \
-  savable.json library.json rig_plan_track.json mpc_sim.json mpc_grid.json sav_mpc.json rig_mpc.json \
+  savable.json library.json rig_plan_track.json mpc_sim.json mpc_grid.json sav_mpc.json rig_mpc.json rob_mpc.json \
   $(foreach c,$(COMPARED),cmp_$(c)_grid.json cmp_$(c)_held.json cmp_$(c)_sim.json cmp_$(c)_analyze.json \
     rob_$(c).json sav_cmp_$(c).json) \
   $(foreach c,$(VARIANTS),$(foreach p,foot nofoot,var_$(p)_$(c)_sim.json var_$(p)_$(c)_grid.json \

@@ -136,13 +136,98 @@ def test_simulate_json_gives_the_solve_time_distribution_and_the_artefact_keeps_
         assert np.median(sec) * 1e3 == pytest.approx(d["solve_median_ms"], rel=1e-12)
 
 
-def test_robustness_refuses_an_mpc_with_one_line(paper_dir: Path, tmp_path: Path) -> None:
-    out = tmp_path / "rob.h5"
-    args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
-    r = runner.invoke(app, [*args, "--out", str(out)])
-    assert r.exit_code == 2, r.output
-    assert "the compiled batch engine of robustness and design cannot" in r.output
-    assert "Traceback" not in r.output and not out.exists()
+def test_robustness_runs_the_mpc_period_by_period_the_same_on_one_and_two_workers(
+    paper_dir: Path, tmp_path: Path
+) -> None:
+    from orthosis_cli.sim.robustness_store import read_shard
+
+    sets = ["--set", "only=[lag,delay]", "--set", "criteria.lag.levels=2", "--set", "criteria.delay.levels=2"]
+    sets += ["--set", "duration_s=2.0"]
+    results = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"rob{workers}.h5"
+        args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+        r = runner.invoke(app, [*args, *sets, "--workers", workers, "--out", str(out), "--json"])
+        assert r.exit_code == 0, r.output
+        results.append((json.loads(r.stdout), read_shard(out)))
+    (s1, r1), (s2, r2) = results
+    assert s1["criteria"] == s2["criteria"]
+    np.testing.assert_array_equal(r1.raw[np.argsort(r1.index)], r2.raw[np.argsort(r2.index)])
+    # the unperturbed levels (no lag, no delay) are the crouch, which the MPC stands up within 2 s
+    assert s1["criteria"]["lag"]["success"][0] == 1.0 and s1["criteria"]["delay"]["success"][0] == 1.0
+
+
+def test_the_report_puts_the_mpc_beside_the_compared_controllers_and_says_when_its_sweeps_are_coarser(
+    paper_dir: Path, tmp_path: Path
+) -> None:
+    from orthosis_cli.report.robustness import section_robustness
+
+    sets = ["--set", "only=[lag,delay]", "--set", "criteria.delay.levels=2", "--set", "duration_s=2.0"]
+    for name, controller, levels in (("mpc", "mpc.yaml", "2"), ("paper_lqr", "lqr.yaml", "3")):
+        args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / controller)]
+        args += [*sets, "--set", f"criteria.lag.levels={levels}", "--out", str(tmp_path / f"rob_{name}.h5"), "--json"]
+        r = runner.invoke(app, args)
+        assert r.exit_code == 0, r.output
+        (tmp_path / f"rob_{name}.json").write_text(r.stdout)
+    mpc = json.loads((tmp_path / "rob_mpc.json").read_text())
+    text = "\n".join(section_robustness(tmp_path))
+    row = next(line for line in text.splitlines() if line.startswith("| mpc |"))
+    assert f"| {100 * mpc['overall_score']:.0f}% | - |" in row
+    assert "coarser than the others' (runs per criterion, the MPC's against theirs: lag 2/3, delay 2/2)" in text
+
+
+def test_a_design_refuses_an_mpc_candidate_with_one_line(law: MPCLaw) -> None:
+    from orthosis_cli.sim import kernel
+
+    with pytest.raises(ConfigError, match="the compiled engine of a design's candidates cannot"):
+        kernel.pack_controller(law)
+
+
+class _Held:
+    """A sampled law that holds one torque and keeps what it was shown."""
+
+    name, period_s, torque_limit_nm = "held", 0.01, 17.2
+
+    def __init__(self, u: np.ndarray) -> None:
+        self.u, self.seen = u, []
+
+    def torques(self, q: np.ndarray, qd: np.ndarray, z: object, t: float) -> np.ndarray:
+        self.seen.append((t, np.concatenate([q, qd])))
+        return self.u
+
+
+def test_a_sampled_run_continues_the_engines_noise_pushes_and_lag_from_period_to_period(model: Model) -> None:
+    from orthosis_cli.sim import kernel, sampled
+    from orthosis_cli.sim.viability import initial_states
+
+    p = kernel.pack_plant(Plant(model))
+    x = initial_states(model, np.array([-23.6]), np.array([54.0]))[0]
+    u = np.array([-9.0, 12.5])
+    r = kernel.perturbation(seed=7, noise_u_nm=0.5, lag=0.3, pushes=((1, 0.0234, 0.05, 3.0), (2, 0.101, 0.02, -2.0)))
+    whole = kernel.run_trajectory(x, p, sampled.held(u, 17.2), 1e-3, 250, 1, r)
+    periods = sampled.run(_Held(u), p, x, 1e-3, 250, None, r)
+    np.testing.assert_allclose(periods, whole, rtol=0, atol=1e-12)
+    assert not np.allclose(whole, kernel.run_trajectory(x, p, sampled.held(u, 17.2), 1e-3, 250, 1))
+
+
+def test_the_noise_a_sampled_law_is_shown_is_the_engines_own_draw(model: Model) -> None:
+    from orthosis_cli.sim import kernel, sampled
+    from orthosis_cli.sim.viability import initial_states
+
+    p = kernel.pack_plant(Plant(model))
+    x = initial_states(model, np.array([-23.6]), np.array([54.0]))[0]
+    r = kernel.perturbation(seed=11, noise_u_nm=0.7)
+    rec = kernel.run_trajectory(x, p, sampled.held(np.zeros(2), 17.2), 1e-3, 40, 1, r)
+    drawn = np.array([kernel.noise(r, k)[6:8] for k in range(41)])
+    np.testing.assert_allclose(rec[:, 10:12], drawn, rtol=0, atol=1e-15)
+    # the state's channels: a delayed view plus this step's draw, as the engine's measurement is
+    r = kernel.perturbation(seed=2, noise_q_rad=0.01, noise_qd_rad_s=0.1, delay_steps=3)
+    law = _Held(np.array([-9.0, 12.5]))
+    rec = sampled.run(law, p, x, 1e-3, 40, None, r)
+    for t, seen in law.seen:
+        k = round(t / 1e-3)
+        np.testing.assert_allclose(seen, rec[max(k - 3, 0), :6] + kernel.noise(r, k)[:6], rtol=0, atol=1e-15)
+    assert [round(t / 1e-3) for t, _ in law.seen] == [0, 10, 20, 30]
 
 
 def test_a_viability_map_of_the_mpc_judges_each_cell_as_its_simulation_and_threads_agree(

@@ -16,15 +16,16 @@ A controller file::
       interval_s: 0.02
       period_s: 0.01
 
-The law is sampled, not a function of the state: ``simulate`` and ``viability`` run it period by
-period with the torque held (:mod:`orthosis_cli.sim.sampled`), and the rig's host calls it each of its
-periods (a period between re-plans holds the torque).  The compiled batch engine of robustness and
-design cannot run it; ``analyze`` examines the upright LQR of its terminal cost.
+The law is sampled, not a function of the state: ``simulate``, ``viability`` and ``robustness`` run
+it period by period with the torque held (:mod:`orthosis_cli.sim.sampled`), and the rig's host calls it
+each of its periods (a period between re-plans holds the torque).  A design's candidates run in the
+compiled engine, which cannot run it; ``analyze`` examines the upright LQR of its terminal cost.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -166,6 +167,10 @@ def timing(seconds: ArrayLike, iterations: ArrayLike, ok: ArrayLike, period_s: f
     }
 
 
+#: held while a law builds its problem (two threads building at once crashed CasADi)
+_BUILDING = threading.Lock()
+
+
 class MPCLaw(StaticLaw):
     """The law: one RTI per leg and period, the torque held in between.
 
@@ -185,18 +190,17 @@ class MPCLaw(StaticLaw):
         self.model, self.params = model, params
         p = params
         self.period_s = p.period_s
-        self.rti = RTI(
-            model,
-            Problem(
-                intervals=p.intervals, interval_s=p.interval_s, substeps=p.substeps,
-                torque_limit_nm=p.torque_limit_nm, hyperextension_rad=math.radians(p.hyperextension_deg),
-                knee_margin_rad=math.radians(p.knee_margin_deg), zmp_margin_m=p.zmp_margin_m,
-                slack_l1=p.slack_l1, slack_l2=p.slack_l2,
-                Q=np.array(p.Q, dtype=float), R=np.array(p.R, dtype=float),
-                terminal_friction_mode=p.terminal_friction_mode, plant=p.plant, qp=p.solver.qp,
-                qp_inf=p.solver.inf_bound, qp_max_iter=p.solver.max_iter, compile=p.solver.compile,
-            ),
+        problem = Problem(
+            intervals=p.intervals, interval_s=p.interval_s, substeps=p.substeps,
+            torque_limit_nm=p.torque_limit_nm, hyperextension_rad=math.radians(p.hyperextension_deg),
+            knee_margin_rad=math.radians(p.knee_margin_deg), zmp_margin_m=p.zmp_margin_m,
+            slack_l1=p.slack_l1, slack_l2=p.slack_l2,
+            Q=np.array(p.Q, dtype=float), R=np.array(p.R, dtype=float),
+            terminal_friction_mode=p.terminal_friction_mode, plant=p.plant, qp=p.solver.qp,
+            qp_inf=p.solver.inf_bound, qp_max_iter=p.solver.max_iter, compile=p.solver.compile,
         )  # fmt: skip
+        with _BUILDING:  # CasADi's expression graphs are not thread-safe: chunks in threads each build a law
+            self.rti = RTI(model, problem)
         self.K_upright = self.rti.K_upright
         #: every command's bound, Nm
         self.torque_limit_nm = p.torque_limit_nm
@@ -300,7 +304,7 @@ class MPCLaw(StaticLaw):
     def pack(self, c: Array, layout: Mapping[str, int]) -> None:
         """Refused: the compiled engine runs laws of the state, and this one solves an OCP each period.
 
-        (``viability`` does not pack it: :mod:`orthosis_cli.sim.sampled` runs it period by period.)
+        (``viability`` and ``robustness`` do not pack it: :mod:`orthosis_cli.sim.sampled` runs it period by period.)
 
         Parameters
         ----------
@@ -310,8 +314,8 @@ class MPCLaw(StaticLaw):
             Its offsets and codes.
         """
         raise ConfigError(
-            "controller type 'mpc' re-plans each period: simulate, viability and run-rig run it period by period; "
-            "the compiled batch engine of robustness and design cannot"
+            "controller type 'mpc' re-plans each period: simulate, viability, robustness and run-rig run it period "
+            "by period; the compiled engine of a design's candidates cannot"
         )
 
 

@@ -8,6 +8,7 @@ so the three experiments' blocks sit side by side), else from the model's standa
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -26,7 +27,7 @@ from orthosis_cli.model import Model
 from orthosis_cli.model import uncertainty as mu
 from orthosis_cli.model.io import load_model
 from orthosis_cli.parallel import make_executor
-from orthosis_cli.sim import kernel
+from orthosis_cli.sim import batch, kernel, sampled
 from orthosis_cli.sim import robustness as rb
 from orthosis_cli.sim import robustness_store as store
 from orthosis_cli.sim.viability import initial_states
@@ -143,6 +144,10 @@ def run(
     m = load_model(model, model_sets)
     spec = read_spec(controller)
     ctl = make_controller(spec, m)
+    is_sampled = sampled.is_sampled(ctl)
+    if is_sampled:
+        # a run is seconds of solves, not milliseconds: chunks small enough to spread and to show progress
+        cfg = replace(cfg, chunk_rows=min(cfg.chunk_rows, sampled.ROWS_PER_TASK))
     unc = identified_uncertainty(m, *given) if given else None
     if unc is None:
         # criterion 2 from the model: an error about its draws names the file and key it came from
@@ -172,14 +177,20 @@ def run(
         map_ok = ~np.isnan(XM[:, 0])
         map_shape = K.shape
         rows = rows.then(rb.Rows.of(map_tasks, XM[map_ok]))
-    C, ci_rows = kernel.pack_for_starts(ctl, rows.X0)  # a plan library packs the plan each run's start picks
     ci: Any = None
-    if C.shape[0] == 1:
-        C = C[0]
+    law: Any = None
+    key: Any
+    if is_sampled:
+        C, law = np.zeros(0), ctl  # run period by period (sim/sampled.py); its spec stands for it in the digest
+        key = np.frombuffer(hashlib.sha256(dump_yaml(spec_to_mapping(spec)).encode()).digest(), dtype=np.uint8)
     else:
-        ci = ci_rows
-    key = C if ci is None else np.concatenate([C.ravel(), ci.astype(float)])
-    s = rb.settings_of(cfg)
+        C, ci_rows = kernel.pack_for_starts(ctl, rows.X0)  # a plan library packs the plan each run's start picks
+        if C.shape[0] == 1:
+            C = C[0]
+        else:
+            ci = ci_rows
+        key = C if ci is None else np.concatenate([C.ravel(), ci.astype(float)])
+    s = rb.settings_of(cfg, stop_at_failure=is_sampled)
     n_chunks = rb.n_chunks(rows, cfg.chunk_rows)
     mine = shards.mine(n_chunks, sh)
     ident = store.tasks_digest([*tasks, *map_tasks], X0, key, s)
@@ -187,8 +198,10 @@ def run(
         done_chunks: dict[int, Any] = {}
         with deferred_interrupts() as stop:
             try:
-                for k, c in enumerate(mine):
-                    done_chunks.update(rb.run_chunks(rows, C, s, cfg.chunk_rows, ex, [c], ci=ci))
+                todo = rb.chunk_tasks(rows, C, s, cfg.chunk_rows, mine, ci=ci, law=law)
+                # every worker busy; each chunk's rows are the same whichever worker runs it
+                for k, (i, result) in enumerate(ex.imap_unordered(batch.run_rows, todo)):
+                    done_chunks[todo[i].index] = result
                     if progress is not None:
                         progress(k + 1, len(mine))
                     stop.check()

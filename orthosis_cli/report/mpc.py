@@ -27,8 +27,8 @@ def _solves(d: dict[str, Any]) -> str:
 def section_mpc(out: Path) -> list[str]:
     """The MPC's crouch, its default-grid map beside plan and track's, its rig run and its solve times.
 
-    Reads ``mpc_sim.json``, ``mpc_grid.h5``, ``rig_mpc.json`` and plan and track's ``grid`` map; empty when the
-    folder has no ``mpc_sim.json``.
+    Reads ``mpc_sim.json``, ``mpc_grid.h5``, ``rig_mpc.json``, ``rob_mpc.json`` and plan and track's ``grid`` map
+    and robustness summary; empty when the folder has no ``mpc_sim.json``.
 
     Parameters
     ----------
@@ -90,8 +90,20 @@ def section_mpc(out: Path) -> list[str]:
             f"settled at {ms(r['settling_time_s'])}, the largest joint error at the end {r['final_error_deg']:.2f} "
             f"deg, peak torque {r['peak_torque_nm']:.2f} Nm; {_solves(rig['solve_time'])}."
         )
+    rob = json_of(out, "rob_mpc")
+    if rob is not None:
+        line = f"- Robustness (rob_mpc.h5, the robustness section's table): overall {100 * rob['overall_score']:.0f}%"
+        pt_rob = json_of(out, manifest.load(out).path(out, "robustness", name="plan_track").stem)
+        if pt_rob is not None:
+            line += f" against plan and track's {100 * pt_rob['overall_score']:.0f}%; per criterion, the MPC's against "
+            line += "theirs: " + ", ".join(
+                f"{c} {100 * d['score']:.0f}/{100 * pt_rob['criteria'][c]['score']:.0f}%"
+                for c, d in rob["criteria"].items()
+                if c in pt_rob["criteria"]
+            )
+        lines.append(line + " (why: docs/mpc.md).")
     lines.append(
-        "- Not run: robustness and the design search (the batch engine perturbs and searches compiled laws of "
-        "the state; a law that solves an optimal-control problem each period runs period by period)."
+        "- Not run: the design search (its candidates are compiled laws of the state, searched in the batch "
+        "engine; this law solves an optimal-control problem each period)."
     )
     return lines

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from orthosis_cli.report import manifest
 from orthosis_cli.report.common import json_of
+
+#: the MPC's robustness summary in the results folder (Makefile: rob_mpc)
+MPC_ROBUSTNESS = "rob_mpc"
 
 
 def section_robustness(out: Path) -> list[str]:
@@ -26,6 +30,10 @@ def section_robustness(out: Path) -> list[str]:
         for name, _ in m.compared_rows()
         if (d := json_of(out, m.path(out, "robustness", name=name).stem)) is not None
     }
+    sims = {name: m.path(out, "sim", name=name).stem for name in found}
+    mpc = json_of(out, MPC_ROBUSTNESS)
+    if mpc is not None:  # not a compared controller of the manifest: its maps and designs are its own (report/mpc.py)
+        found["mpc"], sims["mpc"] = mpc, "mpc_sim"
     if not found:
         return []
     lines = [
@@ -48,7 +56,7 @@ def section_robustness(out: Path) -> list[str]:
         )
     nominal_fails = []
     for name in found:
-        sim = json_of(out, m.path(out, "sim", name=name).stem)
+        sim = json_of(out, sims[name])
         if sim is None:
             continue
         checks = (
@@ -70,9 +78,11 @@ def section_robustness(out: Path) -> list[str]:
         "",
         f"Most robust on this plant: {best} (overall {100 * found[best]['overall_score']:.0f}%); the criterion on "
         f"which the controllers differ most: {widest}. Figures: [bars](robustness.png); robust maps "
-        + ", ".join(f"[{n}](robust_map_{n}.png)" for n in found)
+        + ", ".join(f"[{n}](robust_map_{n}.png)" for n in found if "map_mean_p_viable" in found[n])
         + ".",
     ]
+    if mpc is not None:
+        lines += ["", _mpc_sweeps(mpc, [d for n, d in found.items() if n != "mpc"])]
     if nominal_fails:
         lines += [
             "",
@@ -81,6 +91,24 @@ def section_robustness(out: Path) -> list[str]:
             "sensitivity. The designs were required to stand up from this crouch.",
         ]
     return lines
+
+
+def _mpc_sweeps(mpc: dict[str, Any], others: list[dict[str, Any]]) -> str:
+    """What the MPC's row ran, beside the others' sweeps (make reproduce runs it on coarser ones)."""
+    runs = {c: d["runs"] for c, d in mpc["criteria"].items()}
+    theirs = {c: d["runs"] for c, d in others[0]["criteria"].items()} if others else runs
+    text = (
+        "The MPC (rob_mpc.h5) runs period by period, each run about 500 solves, so its runs stop at their first "
+        "failure (which decides them) and "
+    )
+    if runs == theirs:
+        return text + "its sweeps are the others' (" + ", ".join(f"{c} {n}" for c, n in runs.items()) + " runs)."
+    return (
+        text
+        + "its sweeps are coarser than the others' (runs per criterion, the MPC's against theirs: "
+        + ", ".join(f"{c} {runs[c]}/{theirs.get(c, '-')}" for c in runs)
+        + "); `make reproduce ROBUST=fine` runs it on theirs. It has no robust map."
+    )
 
 
 def robustness_figures(out: Path) -> None:
@@ -99,6 +127,8 @@ def robustness_figures(out: Path) -> None:
 
     m = manifest.load(out)
     arts = {name: read(p) for name, _ in m.compared_rows() if (p := m.path(out, "robustness", name=name)).exists()}
+    if (out / f"{MPC_ROBUSTNESS}.h5").exists():
+        arts["mpc"] = read(out / f"{MPC_ROBUSTNESS}.h5")
     if not arts:
         return
     robustness_figure({n: a.as_scores() for n, a in arts.items()}, out / "robustness.png")

@@ -64,7 +64,11 @@
 #define R_DELAY 5    /* the controller sees the state this many steps ago */
 #define R_NPUSH 6    /* number of pushes */
 #define R_PUSH 7     /* MAX_PUSHES x (joint 0..2, start s, width s, torque Nm) */
-#define N_PERT (R_PUSH + 4 * MAX_PUSHES)
+/* a run that continues another (a sampled law's period, sim/sampled.py): its first step's index in the
+ * whole run, for the noise's counter and the pushes' clock, and the lagged actuators' torques there */
+#define R_STEP0 (R_PUSH + 4 * MAX_PUSHES)
+#define R_UA0 (R_STEP0 + 1) /* 2 */
+#define N_PERT (R_UA0 + 2)
 #define DELAY_RING 64 /* the longest delay is DELAY_RING - 2 steps */
 
 /* -- the engine's settings ---------------------------------------------------------------------------- */
@@ -96,7 +100,7 @@ static const int64_t LAYOUT[] = {
     R_NOISE_QD, R_NOISE_U, R_LAG,      R_DELAY,      R_NPUSH,       R_PUSH,        N_PERT,
     DELAY_RING, S_DT,     S_STEPS,     S_BAND,       S_DESTAB,      S_HYPER,       S_EARLY,
     S_REST_SPEED, S_REST_MARGIN, S_REST_TORQUE, S_STOP_AT_FAILURE, S_FAIL_TORQUE, S_ZMP_MIN_FZ, N_SETTINGS, N_FIELDS, N_REC,
-    CTRL_TRACK, C_TAB_N, C_SAT, TAB_ROW,
+    CTRL_TRACK, C_TAB_N, C_SAT, TAB_ROW, R_STEP0, R_UA0,
 };
 
 int64_t okr_layout(int64_t *out, int64_t n) {
@@ -208,6 +212,17 @@ void okr_run_trajectory(const double *x0, const double *p, const double *c, cons
     Lanes_w1 L;
     lanes1(&L, p, c, r);
     run_block_w1(x0, &L, s, res, rec, every);
+}
+
+/* the kernel's noise of step `step` under perturbation r (N_PERT): out = the measured state's (6) and
+ * the torques' (2), the draws of okr_run_trajectory's step `step - r[R_STEP0]` (for a sampled law, whose
+ * measurement the kernel does not make) */
+void okr_noise(const double *r, int64_t step, double *out) {
+    Lanes_w1 L;
+    static __thread Block_w1 B;
+    for (int j = 0; j < N_PERT; j++) L.r[j][0] = r[j];
+    draw_noise_w1(&B, &L, step - (int64_t)r[R_STEP0]);
+    for (int j = 0; j < 8; j++) out[j] = B.nz[j][0];
 }
 
 /* out (n, 8) = qdd (3), saturated u2, u3, u1, ZMP, L at each row of X (n, 6) at the times T (n), the

@@ -376,7 +376,11 @@ static inline FN(Accel)
         u3 = u3 + B->nz[7];
     }
     VD ext[3] = {FN(bc)(0.0), FN(bc)(0.0), FN(bc)(0.0)};
-    if (pushed) FN(pushes)(FN(bc)((step + s) * dt), L, ext);
+    if (pushed) {
+        VD tp;
+        for (int l = 0; l < W; l++) tp[l] = ((double)(step + (int64_t)L->r[R_STEP0][l]) + s) * dt;
+        FN(pushes)(tp, L, ext);
+    }
     FN(Accel) a = FN(accel)(x, &t, L->p, u2, u3, ext);
     k[0] = x[3];
     k[1] = x[4];
@@ -414,12 +418,13 @@ static inline uint64_t FN(mix)(uint64_t v) { /* splitmix64's finaliser */
 static inline void FN(draw_noise)(FN(Block) * B, const FN(Lanes) * L, int64_t step) {
     for (int l = 0; l < W; l++) {
         uint64_t seed = (uint64_t)L->r[R_SEED][l];
+        int64_t s0 = (int64_t)L->r[R_STEP0][l];
         double sd[8];
         for (int j = 0; j < 3; j++) sd[j] = L->r[R_NOISE_Q][l];
         for (int j = 3; j < 6; j++) sd[j] = L->r[R_NOISE_QD][l];
         sd[6] = sd[7] = L->r[R_NOISE_U][l];
         for (int j = 0; j < 8; j += 2) {
-            uint64_t h1 = FN(mix)(seed * 0xD1B54A32D192ED03ULL ^ FN(mix)((uint64_t)step * 8 + (uint64_t)j));
+            uint64_t h1 = FN(mix)(seed * 0xD1B54A32D192ED03ULL ^ FN(mix)((uint64_t)(step + s0) * 8 + (uint64_t)j));
             uint64_t h2 = FN(mix)(h1 ^ 0x8CB92BA72F3D8DD7ULL);
             double u1 = ((double)(h1 >> 11) + 0.5) * (1.0 / 9007199254740992.0);
             double u2 = ((double)(h2 >> 11) + 0.5) * (1.0 / 9007199254740992.0);
@@ -464,7 +469,8 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
     for (int j = 0; j < 6; j++)
         for (int l = 0; l < W; l++) x[j][l] = X0[6 * l + j];
     z[0] = z[1] = z[2] = FN(bc)(0.0);
-    B.ua[0] = B.ua[1] = FN(bc)(0.0);
+    B.ua[0] = L->r[R_UA0];
+    B.ua[1] = L->r[R_UA0 + 1];
     for (int j = 0; j < 8; j++) B.nz[j] = FN(bc)(0.0);
     if (delayed)
         for (int j = 0; j < 6; j++) {

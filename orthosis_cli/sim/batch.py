@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orthosis_cli.parallel import SerialExecutor, ordered
-from orthosis_cli.sim import kernel
+from orthosis_cli.sim import kernel, sampled
 
 Array = NDArray[Any]
 
@@ -66,6 +66,8 @@ class RowsTask:
     ci: Array
     ri: Array
     settings: Array
+    #: a sampled law (the MPC), run period by period (:mod:`orthosis_cli.sim.sampled`); ``C`` is then empty
+    law: Any = None
 
     @classmethod
     def of(
@@ -80,6 +82,7 @@ class RowsTask:
         ci: Array,
         ri: Array,
         settings: Array,
+        law: Any = None,
     ) -> RowsTask:
         """The task of ``rows`` of a campaign, with only the plants, controllers and perturbations they use.
 
@@ -97,13 +100,15 @@ class RowsTask:
             Every row's plant, controller and perturbation (n,).
         settings : ndarray
             The engine's settings.
+        law : Controller, optional
+            A sampled law, which the rows run instead of ``C``.
         """
         used = []
         for table, idx in ((P, pi), (C, ci), (R, ri)):
             u, local = np.unique(np.asarray(idx[rows]), return_inverse=True)
             used.append((table[u], local.reshape(-1).astype(np.int64)))
         (Pu, pl), (Cu, cl), (Ru, rl) = used
-        return cls(index, np.ascontiguousarray(X0[rows]), Pu, Cu, Ru, pl, cl, rl, settings)
+        return cls(index, np.ascontiguousarray(X0[rows]), Pu, Cu, Ru, pl, cl, rl, settings, law)
 
 
 def run_rows(task: RowsTask) -> Array:
@@ -114,6 +119,8 @@ def run_rows(task: RowsTask) -> Array:
     task : RowsTask
         The rows and what they run.
     """
+    if task.law is not None:
+        return sampled.cells(task.law, task.P, task.X0, task.settings, task.R, task.pi, task.ri)
     return kernel.run_cells(task.X0, task.P, task.C, task.pi, task.ci, task.settings, task.R, task.ri)
 
 

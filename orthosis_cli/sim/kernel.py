@@ -58,7 +58,9 @@ _lib.okr_eval_held.argtypes = [_i64, _arr, _arr, _arr, _arr]
 _lib.okr_step_held.argtypes = [_i64, _arr, _arr, _arr, _double, _arr]
 _lib.okr_run_trajectory.argtypes = [_arr, _arr, _arr, _arr, _arr, _i64, _arr, _arr]
 _lib.okr_run_cells.argtypes = [_i64, _arr, _arr, _arr, _arr, _idx, _idx, _idx, _arr, _arr, _i64, _i64]
+_lib.okr_noise.argtypes = [_arr, _i64, _arr]
 for _f in (
+    _lib.okr_noise,
     _lib.okr_eval_batch,
     _lib.okr_rhs,
     _lib.okr_eval_held,
@@ -76,7 +78,7 @@ LAYOUT_NAMES = (
     "MAX_PUSHES", "R_SEED", "R_NOISE_Q", "R_NOISE_QD", "R_NOISE_U", "R_LAG", "R_DELAY", "R_NPUSH", "R_PUSH", "N_PERT",
     "DELAY_RING", "S_DT", "S_STEPS", "S_BAND", "S_DESTAB", "S_HYPER", "S_EARLY", "S_REST_SPEED", "S_REST_MARGIN",
     "S_REST_TORQUE", "S_STOP_AT_FAILURE", "S_FAIL_TORQUE", "S_ZMP_MIN_FZ", "N_SETTINGS", "N_FIELDS", "N_REC",
-    "CTRL_TRACK", "C_TAB_N", "C_SAT", "TAB_ROW",
+    "CTRL_TRACK", "C_TAB_N", "C_SAT", "TAB_ROW", "R_STEP0", "R_UA0",
 )  # fmt: skip
 
 
@@ -327,6 +329,44 @@ def perturbation(
 
 #: no perturbation: the nominal run
 NO_PERTURBATION = perturbation()
+
+
+def continued(r: ArrayLike, step0: int, ua: ArrayLike) -> Array:
+    """Perturbation ``r`` for a run that continues another from its step ``step0``.
+
+    The noise's counter and the pushes' clock go on from ``step0``, and the lagged actuators start
+    from the torques ``ua`` (2,) they had reached (a sampled law's period: :mod:`orthosis_cli.sim.sampled`).
+
+    Parameters
+    ----------
+    r : array_like
+        A :func:`perturbation`.
+    step0 : int
+        The first step's index in the whole run.
+    ua : array_like
+        The lagged actuators' torques [knee, hip] there, Nm (ignored without lag).
+    """
+    out = _as_f64(r).copy()
+    out[LAYOUT["R_STEP0"]] = int(step0)
+    out[LAYOUT["R_UA0"] : LAYOUT["R_UA0"] + 2] = np.asarray(ua, dtype=float)
+    return out
+
+
+def noise(r: ArrayLike, step: int) -> Array:
+    """The kernel's noise at step ``step`` of the whole run under ``r``: the measured state's (6), the torques' (2).
+
+    A sampled law's measurement is made outside the kernel, from the same draws a compiled law's would get.
+
+    Parameters
+    ----------
+    r : array_like
+        A :func:`perturbation`.
+    step : int
+        The step.
+    """
+    out = np.empty(8)
+    _lib.okr_noise(_as_f64(r), int(step), out)
+    return out
 
 
 def _as_f64(a: ArrayLike) -> Array:

@@ -446,15 +446,20 @@ def task_cells(model: Model, cfg: RobustnessConfig) -> Array:
     return X0
 
 
-def settings_of(cfg: RobustnessConfig) -> Array:
+def settings_of(cfg: RobustnessConfig, stop_at_failure: bool = False) -> Array:
     """The engine's settings: full runs (no early stop: perturbed runs are not at rest when they look it).
+
+    A run's success needs no step after its first failure, so ``stop_at_failure`` changes no score;
+    it spares a sampled law's seconds of solves (its stored rows then end at that failure).
 
     Parameters
     ----------
     cfg : RobustnessConfig
         Horizon and thresholds.
+    stop_at_failure : bool
+        Stop a run at its first failure.
     """
-    return cfg.scenario.settings()
+    return cfg.scenario.settings(stop_at_failure=stop_at_failure)
 
 
 def success(raw: Array, cfg: RobustnessConfig) -> Array:
@@ -540,6 +545,7 @@ def run_chunks(
     executor: Any = None,
     chunks: Sequence[int] | None = None,
     ci: Array | None = None,
+    law: Any = None,
 ) -> dict[int, Array]:
     """Kernel result rows, chunk by chunk: ``{chunk: rows}`` for the chunks asked for (default: all).
 
@@ -560,12 +566,45 @@ def run_chunks(
         Only these chunks (a shard).
     ci : ndarray, optional
         Each run's controller row (with 2-d ``controller``).
+    law : Controller, optional
+        A sampled law (the MPC), run period by period instead of ``controller`` (then empty).
+    """
+    tasks = chunk_tasks(rows, controller, settings, chunk_rows, chunks, ci, law)
+    return {t.index: out for t, out in zip(tasks, batch.run(tasks, executor), strict=True)}
+
+
+def chunk_tasks(
+    rows: Rows,
+    controller: Array,
+    settings: Array,
+    chunk_rows: int = ROWS_PER_TASK,
+    chunks: Sequence[int] | None = None,
+    ci: Array | None = None,
+    law: Any = None,
+) -> list[batch.RowsTask]:
+    """The batch tasks of the chunks asked for (default: all), each with its chunk's index.
+
+    Parameters
+    ----------
+    rows : Rows
+        The runs.
+    controller : ndarray
+        The packed controller (N,) or rows (n_c, N); empty for a sampled ``law``.
+    settings : ndarray
+        The engine's settings.
+    chunk_rows : int
+        Rows per chunk.
+    chunks : sequence of int, optional
+        Only these chunks.
+    ci : ndarray, optional
+        Each run's controller row.
+    law : Controller, optional
+        A sampled law.
     """
     cuts = batch.cut(rows.n, chunk_rows, chunks)
     C = controller[None, :] if controller.ndim == 1 else controller
     ci = np.zeros(rows.n, dtype=np.int64) if ci is None else ci
-    tasks = [batch.RowsTask.of(c, sl, rows.X0, rows.P, C, rows.R, rows.pi, ci, rows.ri, settings) for c, sl in cuts]
-    return {c: out for (c, _), out in zip(cuts, batch.run(tasks, executor), strict=True)}
+    return [batch.RowsTask.of(c, sl, rows.X0, rows.P, C, rows.R, rows.pi, ci, rows.ri, settings, law) for c, sl in cuts]
 
 
 @dataclass

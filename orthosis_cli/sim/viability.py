@@ -291,12 +291,8 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
     X0 = task.X0[ok]
     n = X0.shape[0]
     if task.law is not None:
-        a = task.law.model.params.assumptions
-        cfg = task.cfg
-        raw = sampled.cells(
-            task.law, task.plant, X0, task.settings, cfg.thresholds, (a.support_heel_m, a.support_toe_m)
-        )
-        return task.index, classify(raw, task.X0, cfg)
+        raw = sampled.cells(task.law, task.plant, X0, task.settings)
+        return task.index, classify(raw, task.X0, task.cfg)
     R, ri = batch.nominal(n)
     one = np.zeros(n, dtype=np.int64)
     C = task.controller[None, :] if task.ci is None else task.controller
