@@ -297,6 +297,40 @@ def test_the_rig_host_runs_the_mpc_with_every_default_non_ideality_without_a_fau
     assert m["settling_time_s"] is not None and not m["hyperextended"]
 
 
+def test_an_asynchronous_law_applies_the_solve_from_the_state_predicted_a_period_before(
+    model: Model, params: MPCParams
+) -> None:
+    from orthosis_cli.sim import kernel, sampled
+    from orthosis_cli.sim.viability import initial_states
+
+    law = MPCLaw(model, dataclasses.replace(params, asynchronous=True))
+    x = initial_states(model, np.array([-23.6]), np.array([54.0]))[0]
+    rec = sampled.run(law, kernel.pack_plant(Plant(model)), x, 1e-3, 200)
+    # the same answers from a synchronous law solving each re-plan from the state predicted to it
+    sync = MPCLaw(model, params)
+    u = sync._replan(0, rec[0, :6][None], 0.0)[0]
+    for k in range(1, 20):
+        np.testing.assert_allclose(rec[10 * (k - 1), 17:19], u, rtol=0, atol=1e-12)
+        ahead = law._predict(rec[10 * (k - 1), :6], u)
+        u = sync._replan(k, ahead[None], k * 0.01)[0]
+    assert len(law.solves) >= 19 and all(s.ok for s in law.solves)
+
+
+def test_the_rig_host_runs_an_asynchronous_mpc_without_a_fault_or_a_missed_period(
+    model: Model, params: MPCParams, tmp_path: Path
+) -> None:
+    from orthosis_cli.rig.config import load_rig_configs
+    from orthosis_cli.rig.run import RigRunSpec, run_rig
+
+    cfg, truth = load_rig_configs(None, None, ["experiments.crouch_to_stand.duration_s=2.0"], None)
+    law = MPCLaw(model, dataclasses.replace(params, asynchronous=True))
+    summary = run_rig(model, law, RigRunSpec("crouch-to-stand"), cfg, truth, tmp_path / "rig.h5")
+    assert summary["faults"] == [] and summary["device"]["missed_command_periods"] == 0
+    st = summary["solve_time"]
+    assert st["solve_fallbacks"] == 0 and st["solves"] > 150 and "solve_late" in st
+    assert summary["metrics"]["truth_left"]["settling_time_s"] is not None
+
+
 def test_the_report_quotes_the_crouch_and_leaves_out_the_solve_times_of_a_reproducible_run(
     paper_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -34,3 +34,5 @@ mpc:
     inf_bound: 1.0e4          # HPIPM's stand-in for an infinite bound (at 1e8 it did not converge)
     compile: true             # the linearisation compiled to C once (cached), 12x CasADi's VM
   overrun: count              # a solve longer than period_s is counted; 'fault' stops the run
+  asynchronous: false         # true: solve in a process beside the rig's host, from the state predicted a
+                              #   period on, the torque one period late (docs/mpc.md: the rig)

@@ -24,11 +24,14 @@ compiled engine, which cannot run it; ``analyze`` examines the upright LQR of it
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import math
 import threading
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -96,6 +99,10 @@ class MPCParams:
     solver: MPCSolver = field(default_factory=MPCSolver)
     #: a solve longer than ``period_s``: ``count`` it, or ``fault`` (an error that stops the run)
     overrun: Literal["count", "fault"] = "count"
+    #: solve in a process beside the caller's: each re-plan applies the torque solved during the period
+    #: before, from the state predicted to this re-plan (the prediction model over one period), so the caller
+    #: does not wait for the solve (a thread would: CasADi's calls hold Python's GIL)
+    asynchronous: bool = False
 
     def __post_init__(self) -> None:
         require(self.intervals >= 1, "intervals", f"must be >= 1, got {self.intervals!r}")
@@ -204,7 +211,10 @@ class MPCLaw(StaticLaw):
         self.K_upright = self.rti.K_upright
         #: every command's bound, Nm
         self.torque_limit_nm = p.torque_limit_nm
+        self._pool: _Solver | None = None  # an asynchronous law's solver process
         self.reset()
+        if p.asynchronous:
+            self._worker()  # started (seconds: CasADi, the law) before a run's clock, not at its first re-plan
 
     def __reduce__(self) -> tuple[Any, tuple[Model, MPCParams]]:
         # a worker process makes its own solver (the compiled linearisation comes from the disk cache)
@@ -216,6 +226,14 @@ class MPCLaw(StaticLaw):
 
     def reset(self) -> None:
         """Forget the guesses, the held torques and the record (a new run)."""
+        pending = getattr(self, "_pending", None)
+        if pending is not None:
+            pending.result()  # a solve in flight: its answer is dropped with the guesses
+        if self._pool is not None:
+            self._pool.reset()
+        self._pending: _Pending | None = None
+        #: asynchronous re-plans whose solve had not finished when its torque was due
+        self.late = 0
         self.solves: list[Solve] = []
         self._z: list[Array] = []
         self._u: Array | None = None
@@ -268,23 +286,58 @@ class MPCLaw(StaticLaw):
         if period < self._period:
             self.reset()
         if self._u is None or period != self._period or self._u.shape[0] != legs.shape[0]:
-            interval = period // self.params.periods_per_interval
-            for _ in range(min(max(interval - self._interval, 0), self.params.intervals)):
-                self._z = [self.rti.shift(zl) for zl in self._z]
-            self._interval = interval
-            self._period = period
             when = period * self.period_s if tt is None else tt
-            if len(legs) > 1 and np.all(legs == legs[0]):
-                # legs that report the same state (the rig's rigid coupling) have the same problem: one solve
-                self._u = np.repeat(self._solve(0, legs[0], when)[None], len(legs), axis=0)
+            if not self.params.asynchronous:
+                self._u = self._replan(period, legs, when)
             else:
-                self._u = np.array([self._solve(i, leg, when) for i, leg in enumerate(legs)])
+                self._u = self._collect(period, legs, when)
+                # the next re-plan's state as the prediction model sees it, this torque held over the period
+                ahead = np.array([self._predict(leg, u) for leg, u in zip(legs, self._u, strict=True)])
+                self._pending = self._worker().submit(period + 1, ahead, when + self.period_s)
+            self._period = period
         return self._u.reshape(*shape, 2).copy()
 
+    def _replan(self, period: int, legs: Array, when: float) -> Array:
+        """Each leg's torque for re-plan ``period`` from states ``legs`` (shifting the guesses on to its interval)."""
+        interval = period // self.params.periods_per_interval
+        for _ in range(min(max(interval - self._interval, 0), self.params.intervals)):
+            self._z = [self.rti.shift(zl) for zl in self._z]
+        self._interval = interval
+        if len(legs) > 1 and np.all(legs == legs[0]):
+            # legs that report the same state (the rig's rigid coupling) have the same problem: one solve
+            return np.repeat(self._solve(0, legs[0], when)[None], len(legs), axis=0)
+        return np.array([self._solve(i, leg, when) for i, leg in enumerate(legs)])
+
+    def _collect(self, period: int, legs: Array, when: float) -> Array:
+        """The asynchronous torque due now: the solve started a re-plan ago, else (the first) one from these states."""
+        pending, self._pending = self._pending, None
+        if pending is None:  # the first: the child solves it too, so that its guesses are warm from here on
+            pending = self._worker().submit(period, legs, when)
+        if not pending.done():
+            self.late += 1
+        u, solves = pending.result()
+        self.solves.extend(solves)
+        if u.shape[0] != legs.shape[0]:  # the legs changed (a new run's first call): from these states
+            u, solves = self._worker().submit(period, legs, when).result()
+            self.solves.extend(solves)
+        return u
+
+    def _predict(self, x: Array, u: Array) -> Array:
+        """The state one period on, ``u`` held: one RK4 step of the prediction model (as each substep of the OCP's)."""
+        h, f = self.period_s, self.rti.xdot
+        k1 = np.asarray(f(x, u)).ravel()
+        k2 = np.asarray(f(x + h / 2 * k1, u)).ravel()
+        k3 = np.asarray(f(x + h / 2 * k2, u)).ravel()
+        k4 = np.asarray(f(x + h * k3, u)).ravel()
+        return np.asarray(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+
     def timing(self) -> dict[str, Any]:
-        """:func:`timing` of this run's solves."""
+        """:func:`timing` of this run's solves (and, asynchronous, how many were late)."""
         r = self.solves
-        return timing([s.seconds for s in r], [s.iterations for s in r], [s.ok for s in r], self.period_s)
+        out = timing([s.seconds for s in r], [s.iterations for s in r], [s.ok for s in r], self.period_s)
+        if self.params.asynchronous:
+            out["solve_late"] = self.late
+        return out
 
     def signals(self, q: ArrayLike, qd: ArrayLike) -> dict[str, Array]:
         """No internal quantities of the state alone: an empty mapping.
@@ -318,6 +371,12 @@ class MPCLaw(StaticLaw):
             "by period; the compiled engine of a design's candidates cannot"
         )
 
+    def _worker(self) -> _Solver:
+        if self._pool is None:
+            self._pool = _Solver(self.model, dataclasses.replace(self.params, asynchronous=False))
+            weakref.finalize(self, self._pool.close)
+        return self._pool
+
 
 def _make(spec: ControllerSpec, model: Model) -> MPCLaw:
     return MPCLaw(model, spec.params)
@@ -332,3 +391,100 @@ KIND = kinds.register(
         summary="nonlinear MPC: one real-time iteration of the stand-up's OCP per period (CasADi, HPIPM)",
     )
 )
+
+
+class _Solver:
+    """An asynchronous law's solver process: a synchronous law of its own, its guesses kept between calls.
+
+    A pipe, not an executor: an executor's hand-over thread runs at the normal priority, and a loaded
+    machine starved it while the rig's host ran at a real-time one.
+    """
+
+    def __init__(self, model: Model, params: MPCParams) -> None:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")  # a child never inherits the host's locks or open files
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_solver_main, args=(child, model, params), daemon=True, name="mpc-solve")
+        self.proc.start()
+        child.close()
+        self._answer()  # built (CasADi, the compiled linearisation): seconds, before any run's clock starts
+
+    def _answer(self) -> Any:
+        try:
+            ok, value = self.conn.recv()
+        except EOFError:
+            raise RigError("mpc: the solver process ended unexpectedly") from None
+        if not ok:
+            raise value
+        return value
+
+    def submit(self, period: int, legs: Array, when: float) -> _Pending:
+        """Start re-plan ``period`` from states ``legs``; its answer is the returned handle's."""
+        self.conn.send(("replan", (period, legs, when)))
+        return _Pending(self)
+
+    def reset(self) -> None:
+        """Forget the guesses (a new run)."""
+        self.conn.send(("reset", ()))
+        self._answer()
+
+    def close(self) -> None:
+        """Stop the process."""
+        with contextlib.suppress(OSError, ValueError):  # already gone
+            self.conn.send(("stop", ()))
+        self.proc.join(timeout=5)
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.conn.close()
+
+
+class _Pending:
+    """A re-plan in flight: ``done()`` without waiting, ``result()`` its torques and solve records (once)."""
+
+    def __init__(self, solver: _Solver) -> None:
+        self.solver = solver
+
+    def done(self) -> bool:
+        return bool(self.solver.conn.poll())
+
+    def result(self) -> tuple[Array, list[Solve]]:
+        return cast(tuple[Array, list[Solve]], self.solver._answer())
+
+
+def _solver_main(conn: Any, model: Model, params: MPCParams) -> None:
+    import os
+
+    law = MPCLaw(model, params)
+    conn.send((True, None))
+    while True:
+        try:
+            what, args = conn.recv()
+        except EOFError:
+            return
+        if what == "stop":
+            return
+        _follow_scheduler(os)
+        try:
+            if what == "reset":
+                law.reset()
+                conn.send((True, None))
+            else:
+                before = len(law.solves)
+                u = law._replan(*args)
+                conn.send((True, (u, law.solves[before:])))
+        except Exception as exc:  # the host re-raises it (an overrun with overrun: fault, say)
+            conn.send((False, exc))
+
+
+def _follow_scheduler(os: Any) -> None:
+    """Run at the parent's real-time class, one priority below it, once the rig's host has taken it."""
+    if not hasattr(os, "sched_getscheduler"):
+        return
+    try:
+        theirs = os.sched_getscheduler(os.getppid())
+        if theirs in (os.SCHED_FIFO, os.SCHED_RR) and os.sched_getscheduler(0) != theirs:
+            prio = max(os.sched_getparam(os.getppid()).sched_priority - 1, 1)
+            os.sched_setscheduler(0, theirs, os.sched_param(prio))
+    except OSError:  # not permitted: the normal class
+        pass
