@@ -24,7 +24,7 @@ endif
 # 13 x 33 grid and 200 draws of configs/paper/robustness.yaml (about 40 s per controller on 2 cores).
 ROBUST ?= coarse
 # The MPC runs period by period (about 500 solves a run): coarse, every second level of each sweep (and 4
-# repetitions, 50 draws, 25 pushes); ROBUST=fine, the compared controllers' sweeps (about 6 min on 2 cores).
+# repetitions, 50 draws, 25 pushes: 92 s here); ROBUST=fine, the compared controllers' sweeps (3 min 14 s).
 ifeq ($(ROBUST),fine)
 ROBUST_SET :=
 MPC_ROBUST_SET :=
