@@ -157,6 +157,23 @@ def test_robustness_runs_the_mpc_period_by_period_the_same_on_one_and_two_worker
     assert s1["criteria"]["lag"]["success"][0] == 1.0 and s1["criteria"]["delay"]["success"][0] == 1.0
 
 
+def test_shards_of_an_mpc_robustness_run_merge_into_the_whole_runs_scores(paper_dir: Path, tmp_path: Path) -> None:
+    sets = ["--set", "only=[lag,delay]", "--set", "criteria.lag.levels=9", "--set", "criteria.delay.levels=9"]
+    sets += ["--set", "duration_s=1.0"]
+    args = ["robustness", "--model", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mpc.yaml")]
+    for shard in ("1/2", "2/2", None):  # 18 runs: 3 chunks of at most 8
+        out = tmp_path / ("whole.h5" if shard is None else f"s{shard[0]}.h5")
+        r = runner.invoke(app, [*args, *sets, *(["--shard", shard] if shard else []), "--out", str(out), "--json"])
+        assert r.exit_code == 0, r.output
+    whole = json.loads(r.stdout)
+    r = runner.invoke(app, ["merge", str(tmp_path / "s1.h5"), str(tmp_path / "s2.h5"), "--out", str(tmp_path / "m.h5")])
+    assert r.exit_code == 0, r.output
+    from orthosis_cli.sim.robustness_store import read
+
+    merged = read(tmp_path / "m.h5").as_scores()
+    assert merged == {**{c: d["score"] for c, d in whole["criteria"].items()}, "overall": whole["overall_score"]}
+
+
 def test_the_report_puts_the_mpc_beside_the_compared_controllers_and_says_when_its_sweeps_are_coarser(
     paper_dir: Path, tmp_path: Path
 ) -> None:

@@ -74,7 +74,11 @@ def section_mpc(out: Path) -> list[str]:
                 if lost.any():
                     line += (
                         f" (those cells: knee {K[lost].min():.1f}..{K[lost].max():.1f} deg, median hip "
-                        f"{np.median(H[lost]):.1f} deg; where and why: docs/mpc.md)"
+                        f"{np.median(H[lost]):.1f} deg). Why, as far as docs/mpc.md measured it: at the one start "
+                        "examined there one real-time iteration a period straightened the knee "
+                        "fast, the ZMP reached the heel and the motion could not be stopped inside the feet; a "
+                        "longer horizon or stiffer constraints did not help, more SQP steps a period closed most "
+                        "of the gap on this grid at a multiple of the solve time"
                     )
         lines.append(line + ".")
     rig = json_of(out, "rig_mpc")
