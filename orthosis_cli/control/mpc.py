@@ -324,12 +324,7 @@ class MPCLaw(StaticLaw):
 
     def _predict(self, x: Array, u: Array) -> Array:
         """The state one period on, ``u`` held: one RK4 step of the prediction model (as each substep of the OCP's)."""
-        h, f = self.period_s, self.rti.xdot
-        k1 = np.asarray(f(x, u)).ravel()
-        k2 = np.asarray(f(x + h / 2 * k1, u)).ravel()
-        k3 = np.asarray(f(x + h / 2 * k2, u)).ravel()
-        k4 = np.asarray(f(x + h * k3, u)).ravel()
-        return np.asarray(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        return np.asarray(self.rti.advance(x, u, self.period_s)).ravel()
 
     def timing(self) -> dict[str, Any]:
         """:func:`timing` of this run's solves (and, asynchronous, how many were late)."""

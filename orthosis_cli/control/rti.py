@@ -163,14 +163,18 @@ class RTI:
         xdot, path = F(x, u, p.knee_margin_rad, p.zmp_margin_m)
         #: the prediction model's ``xdot(x, u)``
         self.xdot = ca.Function("mpc_xdot", [x, u], [xdot])
+        hs = ca.SX.sym("h")
+        k1 = self.xdot(x, u)
+        k2 = self.xdot(x + hs / 2 * k1, u)
+        k3 = self.xdot(x + hs / 2 * k2, u)
+        k4 = self.xdot(x + hs * k3, u)
+        #: one RK4 step of the prediction model, ``advance(x, u, h)``: the OCP's substep, and what an
+        #: asynchronous law predicts its next re-plan's state with
+        self.advance = ca.Function("mpc_advance", [x, u, hs], [x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
         path = path + ca.DM(SLACK_SIGN) * sl
         h, xn = p.interval_s / p.substeps, x
         for _ in range(p.substeps):
-            k1 = self.xdot(xn, u)
-            k2 = self.xdot(xn + h / 2 * k1, u)
-            k3 = self.xdot(xn + h / 2 * k2, u)
-            k4 = self.xdot(xn + h * k3, u)
-            xn = xn + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            xn = self.advance(xn, u, h)
         w = ca.vertcat(x, u, sl)
         stage = ca.Function(
             "mpc_stage", [x, ca.vertcat(u, sl)], [xn, ca.jacobian(xn, w), path, ca.jacobian(path, w)]
