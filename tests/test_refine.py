@@ -25,8 +25,12 @@ def test_splitting_halves_the_named_intervals_and_keeps_every_old_boundary() -> 
 
 @pytest.fixture(scope="module")
 def rejected(paper_dir: Path, model: Model) -> tuple[Transcription, np.ndarray, object, object, object]:
-    """Plan level 1 at knee -7.5, hip 20 deg: an optimum whose interval 20 ends 0.12 deg from its replay."""
-    cfg = load(PlanConfig, paper_dir / "plan.yaml", [])
+    """Plan level 1 at knee -7.5, hip 20 deg: an optimum whose interval 20 ends 0.12 deg from its replay.
+
+    Without the speed bound: with it (never active there: 99 deg/s at most) IPOPT takes another path
+    and that optimum passes its replay, so the case no longer exercises refinement.
+    """
+    cfg = load(PlanConfig, paper_dir / "plan.yaml", ["speed_limit_deg_s=null"])
     scfg = cfg.savable()
     tr = Transcription(model, scfg)
     x0 = trajectory.start_state(model, -7.5, 20.0)

@@ -122,6 +122,22 @@ def test_a_start_beyond_the_torque_limit_is_not_savable(model: Model) -> None:
     assert code in (INFEASIBLE_CODE, UNDECIDED)
 
 
+@pytest.mark.slow
+def test_the_speed_limit_bounds_the_knee_and_hip_of_an_optimum_and_its_replay(model: Model) -> None:
+    # knee -30, hip 60 deg: the unbounded optimum's hip passes 300 deg/s; under a 200 deg/s bound it still
+    # stands up, at the bound; the replay fails a solution whose speeds the bound does not hold
+    x0 = initial_states(model, np.array([-30.0]), np.array([60.0]))[0]
+    free = _cfg(speed_limit_deg_s=None)
+    code, sol, rep, _, _ = solve_cell(Transcription(model, free), x0, None)
+    assert code == SAVABLE and rep.max_speed_deg_s > 300.0
+    bounded = _cfg(speed_limit_deg_s=200.0)
+    code, sol2, rep2, _, _ = solve_cell(Transcription(model, bounded), x0, None)
+    assert code == SAVABLE
+    assert np.degrees(np.abs(sol2.x[:, 4:])).max() <= 200.0 + 1e-4
+    assert 199.0 <= rep2.max_speed_deg_s <= 200.0 + bounded.replay.speed_tol_deg_s
+    assert not replay(model, bounded, sol).passed
+
+
 def _saved_by(model: Model, spec_path: object, vcfg: vb.ViabilityConfig, K: np.ndarray, H: np.ndarray) -> np.ndarray:
     """Cells the controller stands up: viable, settled within the horizon, peak torque within the limit."""
     spec = spec_path if not isinstance(spec_path, Path) else read_spec(spec_path)

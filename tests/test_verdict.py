@@ -21,6 +21,7 @@ def _rows(**cols: list[float]) -> np.ndarray:
 
 
 def test_the_stored_outcome_names_are_those_every_map_has_always_written() -> None:
+    # codes 0-5 as every map has written them; 6 came with the speed limit, which no map judges by default
     assert verdict.OUTCOME_NAMES == (
         "viable",
         "knee_hyperextension",
@@ -28,6 +29,7 @@ def test_the_stored_outcome_names_are_those_every_map_has_always_written() -> No
         "both",
         "destabilised",
         "no_balanced_ic",
+        "speed_limit",
     )
     assert verdict.SAVABLE_OUTCOME_NAMES == ("savable", "infeasible", "undecided", "unverified", "", "no_balanced_ic")
 
@@ -75,3 +77,27 @@ def test_one_rule_makes_a_zmp_exit_a_failure_and_names_an_accept_that_passes_mor
     assert verdict.rule_of(("viable", "zmp_exit")) == "looser"
     assert verdict.accepted_failures(("zmp_exit", "viable", "both")) == ("zmp_exit", "both")
     assert verdict.rule_of(("zmp_exit",)) == "other"
+
+
+def test_a_speed_limit_fails_only_runs_free_of_every_other_failure_and_only_when_set() -> None:
+    hyper = math.radians(2.0)
+    fast = math.radians(500.0)
+    raw = _rows(
+        max_knee_rad=[0.0, 0.0, hyper],
+        peak_speed_rad_s=[math.radians(470.0), fast, fast],
+        max_dev_rad=[0.5, 0.5, 0.5],
+    )
+    unset = verdict.judge(raw, LIMITS)
+    assert unset.codes().tolist() == [
+        verdict.Outcome.VIABLE,
+        verdict.Outcome.VIABLE,
+        verdict.Outcome.KNEE_HYPEREXTENSION,
+    ]
+    assert np.allclose(unset.peak_speed_deg_s, [470.0, 500.0, 500.0])
+    limited = verdict.judge(raw, verdict.Limits.of(MetricThresholds(), speed_limit_deg_s=480.0))
+    assert limited.codes().tolist() == [
+        verdict.Outcome.VIABLE,
+        verdict.Outcome.SPEED_LIMIT,
+        verdict.Outcome.KNEE_HYPEREXTENSION,
+    ]
+    assert limited.viable.tolist() == [True, False, False]

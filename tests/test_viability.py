@@ -84,6 +84,8 @@ def _identity(model: Model, paper_dir: Path, name: str, n: int) -> None:
     # states agree to ~1e-5 deg; torques at the fast initial transient to ~1e-4 relative
     np.testing.assert_allclose(fast["peak_torque_nm"], ref["peak_torque_nm"], rtol=1e-3)
     np.testing.assert_allclose(fast["settling_time_s"], ref["settling_time_s"], atol=2e-3)
+    # the peak knee/hip speed, sampled every step on both paths
+    np.testing.assert_allclose(fast["peak_speed_deg_s"], ref["peak_speed_deg_s"], rtol=1e-3)
 
 
 @pytest.mark.slow
@@ -258,6 +260,33 @@ def test_cli_viability_writes_the_map_and_prints_fractions(tmp_path: Path, paper
             assert d["fractions"][name] == pytest.approx(np.mean(o == code))
     again = runner.invoke(app, args)
     assert again.exit_code != 0 and "output exists" in again.output
+
+
+def test_a_speed_limit_turns_exactly_the_viable_cells_faster_than_it_into_failures(
+    tmp_path: Path, paper_dir: Path
+) -> None:
+    # 250 deg/s, below the actuators' 480, so that the coarse map has viable cells on both sides of it
+    def viability(name: str, *sets: str) -> dict:
+        extra = [a for s in sets for a in ("--set", s)]
+        args = ["viability", "-m", str(paper_dir / "model.yaml"), "--controller", str(paper_dir / "mbc.yaml")]
+        args += ["--config", str(paper_dir / "viability.yaml"), "--set", "grid.knee_points=5"]
+        args += ["--set", "grid.hip_points=9", *extra, "--workers", "1", "--out", str(tmp_path / name), "--json"]
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        return json.loads(res.stdout)
+
+    free, limited = viability("free.h5"), viability("limited.h5", "judging.speed_limit_deg_s=250")
+    a, b = vs.read_map(tmp_path / "free.h5"), vs.read_map(tmp_path / "limited.h5")
+    np.testing.assert_array_equal(a.maps["peak_speed_deg_s"], b.maps["peak_speed_deg_s"])
+    fast = (a.outcome == vb.VIABLE) & (a.maps["peak_speed_deg_s"] > 250.0)
+    assert 0 < fast.sum() < (a.outcome == vb.VIABLE).sum()
+    np.testing.assert_array_equal(b.outcome[fast], vb.OVER_SPEED)
+    np.testing.assert_array_equal(b.outcome[~fast], a.outcome[~fast])
+    assert limited["fractions"]["speed_limit"] == pytest.approx(fast.mean())
+    assert free["speed"]["limit_deg_s"] == 480.0
+    viable_peak = a.maps["peak_speed_deg_s"][a.outcome == vb.VIABLE]
+    assert free["speed"]["viable_peak_deg_s"] == pytest.approx(viable_peak.max())
+    assert free["speed"]["viable_over_limit"] == int((viable_peak > 480.0).sum())
 
 
 @pytest.mark.parametrize(

@@ -18,6 +18,8 @@ thresholds:
   destabilised_deg: 95.0
 torque_limit_nm: 17.2       # the actuators' peak torque (Sect. 2): the plan's bound (less its margin)
                             #   and the tracking law's saturation
+speed_limit_deg_s: 480.0    # the knee's and hip's speed bound at every collocation point, checked between them
+                            #   by the replay: the actuators' 480 deg/s (Sect. 2), where the rig faults (SPEED)
 collocation:                # Radau on savable's graded mesh: 5 ms intervals first, growing to 5 s
   intervals: 40
   degree: 4
@@ -37,6 +39,7 @@ replay:                     # each interval re-run on the compiled RK4, judged o
   zmp_tol_m: 0.001
   defect_deg: 0.1
   speed_defect_deg_s: 10.0
+  speed_tol_deg_s: 1.0      # over the speed limit
 # Back-off margins, tried in this order, each level no larger than the one before (tight first). A
 # least-effort optimum rides its constraints (knee at the threshold, ZMP at the heel, the end state at
 # the band's edge, the torque at the limit) and a tracked copy spills over; the margins give the

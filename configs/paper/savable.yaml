@@ -21,6 +21,8 @@ thresholds:
   hyperextension_deg: 2.0
   destabilised_deg: 95.0
 torque_limit_nm: 17.2       # the actuators' peak torque (Sect. 2)
+speed_limit_deg_s: 480.0    # the knee's and hip's speed bound at every collocation point, checked between them
+                            #   by the replay: the actuators' 480 deg/s (Sect. 2), where the rig faults (SPEED)
 # Direct collocation (Radau) on a graded mesh: 5 ms intervals at the start, where a crouched start
 # collapses at hundreds of deg/s, growing geometrically to the horizon; torques linear in between.
 collocation:
@@ -44,4 +46,5 @@ replay:
   zmp_tol_m: 0.001
   defect_deg: 0.1
   speed_defect_deg_s: 10.0
+  speed_tol_deg_s: 1.0      # over the speed limit
 chunk_cells: 13             # one hip row: each cell warm-starts from its knee neighbour

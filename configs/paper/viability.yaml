@@ -40,3 +40,6 @@ judging:
   stop_at_first_failure: false
   zmp_supported_mass_kg: null
   zmp_min_vertical_force_n: null
+  speed_limit_deg_s: null        # the device's, not the paper's: 480 fails a cell whose knee or hip ran faster
+                                 #   than the actuators' 480 deg/s (the rig's speed fault); every map stores
+                                 #   each cell's peak speed (peak_speed_deg_s) whatever this is

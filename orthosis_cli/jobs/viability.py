@@ -127,9 +127,10 @@ def run(
             progress=on_progress,
         )
     notes = [w] if (w := model_mismatch(controller, m)) else []
+    whole = vs.read_map(out) if sh == (1, 1) else None
     if plot is not None:
-        if sh == (1, 1):
-            viability_figure(vs.read_map(out), plot, title=ctl.name + (f", {m.name}" if m.name else ""))
+        if whole is not None:
+            viability_figure(whole, plot, title=ctl.name + (f", {m.name}" if m.name else ""))
         else:
             notes.append("note: --plot skipped for a shard; use `orthosis merge ... --plot`")
     summary = {"out": str(out), "shard": f"{sh[0]}/{sh[1]}", "fractions": res.fractions}
@@ -138,4 +139,11 @@ def run(
         "computed": res.chunks_run,
         "resumed": res.chunks_total - res.chunks_run,
     }
-    return JobResult(summary=summary, lines=[*fraction_lines(res.fractions), f"wrote {out}"], notes=notes)
+    lines = fraction_lines(res.fractions)
+    if whole is not None:
+        summary["speed"] = speed = vs.speed_summary(whole)
+        lines.append(
+            f"{'viable cells peak':>20} {speed['viable_peak_deg_s']:6.0f} deg/s; {speed['viable_over_limit']} of them "
+            f"above the actuators' {speed['limit_deg_s']:.0f} deg/s (knee, hip)"
+        )
+    return JobResult(summary=summary, lines=[*lines, f"wrote {out}"], notes=notes)

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from orthosis_cli import limits
 from orthosis_cli.config import FieldError, Matrix, diagonal, non_negative, positive, positive_definite, require
 from orthosis_cli.control.linearize import FRICTION_MODES
+from orthosis_cli.model import actuators
 from orthosis_cli.model.plant import PlantOptions
 from orthosis_cli.savable.config import CollocationConfig, Margins, ReplayConfig, SavableConfig, SolverConfig
 from orthosis_cli.sim.metrics import MetricThresholds
@@ -172,6 +173,8 @@ class PlanConfig:
     plant: PlantOptions = field(default_factory=PlantOptions)
     thresholds: MetricThresholds = field(default_factory=MetricThresholds)
     torque_limit_nm: float = 17.2
+    #: the knee's and hip's speed bound of the plan (the actuators' 480 deg/s); null: none
+    speed_limit_deg_s: float | None = actuators.SPEED_LIMIT_DEG_PER_S
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: PlanSolverConfig = field(default_factory=PlanSolverConfig)
     replay: ReplayConfig = field(default_factory=ReplayConfig)
@@ -228,6 +231,7 @@ class PlanConfig:
             plant=self.plant,
             thresholds=self.thresholds,
             torque_limit_nm=self.torque_limit_nm,
+            speed_limit_deg_s=self.speed_limit_deg_s,
             collocation=self.collocation,
             solver=SolverConfig(max_iter=s.max_iter, tol=s.tol, constraint_tol=s.constraint_tol),
             replay=self.replay,

@@ -71,6 +71,7 @@ _MARKERS = {
     verdict.Outcome.ZMP_EXIT: ("o", "r", "ZMP exit"),
     verdict.Outcome.BOTH: ("*", "m", "both"),
     verdict.Outcome.DESTABILISED: ("s", "b", "destabilised"),
+    verdict.Outcome.SPEED_LIMIT: ("^", "tab:orange", "speed limit"),
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from orthosis_cli.model.actuators import SPEED_LIMIT_DEG_PER_S
 from orthosis_cli.report import manifest
 from orthosis_cli.report.common import TORQUE_LIMIT_NM, dominant_failure, json_of, map_fractions, ms, wall_time
 
@@ -20,6 +21,8 @@ def section_design(out: Path) -> list[str]:
     out : Path
         The results folder.
     """
+    from orthosis_cli.sim.viability_store import read_map, speed_summary
+
     if not manifest.load(out).path(out, "grid", ".json", name="design_mbc").exists():
         return []
     lines = [
@@ -30,11 +33,15 @@ def section_design(out: Path) -> list[str]:
         "Every controller on `configs/paper/model.yaml` (the pendulum's 10.47 kg in the ZMP). *Viable within "
         f"{TORQUE_LIMIT_NM:g} Nm*: viable cells (no hyperextension, no ZMP exit, not destabilised) whose peak "
         "torque is within the actuators' short-duration limit (Sect. 2). Default grid: configs/paper/viability.yaml "
-        "(13 x 33); held-out grid: twice as fine, offset by half a cell (24 x 64, no design cell on it).",
+        "(13 x 33); held-out grid: twice as fine, offset by half a cell (24 x 64, no design cell on it). *Peak "
+        f"speed*: the fastest knee or hip of the default grid's viable cells, and how many viable cells ran faster "
+        f"than the actuators' {SPEED_LIMIT_DEG_PER_S:g} deg/s (Sect. 2), where the rig faults (SPEED); no map "
+        "judges it (`judging.speed_limit_deg_s` would).",
         "",
         "| structure | controller | viable within limit, default grid | held-out grid | viable (any torque), default "
+        f"| peak speed, viable cells (above {SPEED_LIMIT_DEG_PER_S:g} deg/s) "
         "| peak torque, crouch | settling (2 deg), crouch | J (Eq. 18) | linearised loop |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     m = manifest.load(out)
     for structure, rows in m.by_structure().items():
@@ -45,9 +52,11 @@ def section_design(out: Path) -> list[str]:
             ana = json_of(out, m.path(out, "analyze", name=name).stem)
             if g is None or h is None or sim is None or ana is None:
                 continue
+            sp = speed_summary(read_map(m.path(out, "grid", name=name)))
             lines.append(
                 f"| {structure} | {label} | {100 * g['within']:.1f}% | {100 * h['within']:.1f}% | "
-                f"{100 * g['viable']:.1f}% | {sim['peak_torque_nm']:.2f} Nm | {ms(sim['settling_time_s'])} | "
+                f"{100 * g['viable']:.1f}% | {sp['viable_peak_deg_s']:.0f} deg/s ({sp['viable_over_limit']}) | "
+                f"{sim['peak_torque_nm']:.2f} Nm | {ms(sim['settling_time_s'])} | "
                 f"{ana['J']['J']:.3g} | {'stable' if ana['stable'] else 'unstable'} |"
             )
     for kind in ("mbc", "lqr"):

@@ -49,6 +49,7 @@ CELL_DATASETS = (
     "replay_knee_deg",
     "replay_zmp_min_m",
     "replay_zmp_max_m",
+    "replay_speed_deg_s",
     "open_loop_divergence_s",
 )
 
@@ -188,6 +189,7 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
             res["replay_knee_deg"][i] = rep.max_knee_deg
             res["replay_zmp_min_m"][i] = rep.zmp_min_m
             res["replay_zmp_max_m"][i] = rep.zmp_max_m
+            res["replay_speed_deg_s"][i] = rep.max_speed_deg_s
             res["open_loop_divergence_s"][i] = rep.open_loop_divergence_s
         if code == SAVABLE:
             res["effort_nm2s"][i] = sol.effort

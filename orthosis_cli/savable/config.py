@@ -133,8 +133,9 @@ class ReplayConfig:
     """The check of a solution: each interval re-run from its start on the compiled RK4 at ``dt_s``.
 
     Tolerances: ``angle_tol_deg`` on the knee's hyperextension and on the final band,
-    ``zmp_tol_m`` on the support region, and ``defect_deg`` and ``speed_defect_deg_s`` on the
-    difference between an interval's replayed end state and the collocation's.
+    ``zmp_tol_m`` on the support region, ``speed_tol_deg_s`` on the knee's and hip's speed limit, and
+    ``defect_deg`` and ``speed_defect_deg_s`` on the difference between an interval's replayed end
+    state and the collocation's.
     """
 
     dt_s: float = 1e-3
@@ -142,9 +143,11 @@ class ReplayConfig:
     zmp_tol_m: float = 0.001
     defect_deg: float = 0.1
     speed_defect_deg_s: float = 10.0
+    speed_tol_deg_s: float = 1.0
 
     def __post_init__(self) -> None:
         positive(self.dt_s, "replay.dt_s")
+        positive(self.speed_tol_deg_s, "replay.speed_tol_deg_s")
         positive(self.angle_tol_deg, "replay.angle_tol_deg")
         positive(self.zmp_tol_m, "replay.zmp_tol_m")
         positive(self.defect_deg, "replay.defect_deg")
@@ -160,6 +163,8 @@ class SavableConfig:
     plant: PlantOptions = field(default_factory=PlantOptions)
     thresholds: MetricThresholds = field(default_factory=MetricThresholds)
     torque_limit_nm: float = actuators.PEAK_TORQUE_NM
+    #: the knee's and hip's speed bound (the actuators' 480 deg/s, where the rig faults); null: none
+    speed_limit_deg_s: float | None = actuators.SPEED_LIMIT_DEG_PER_S
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     replay: ReplayConfig = field(default_factory=ReplayConfig)
@@ -173,6 +178,8 @@ class SavableConfig:
     def __post_init__(self) -> None:
         positive(self.duration_s, "duration_s")
         positive(self.torque_limit_nm, "torque_limit_nm")
+        if self.speed_limit_deg_s is not None:
+            positive(self.speed_limit_deg_s, "speed_limit_deg_s")
         self.scenario.check(whole=False)  # the collocation's mesh, not the replay's steps, ends at the horizon
         require(self.chunk_cells >= 1, "chunk_cells", f"must be at least 1, got {self.chunk_cells}")
         if self.plant.torque_limit_nm is not None:

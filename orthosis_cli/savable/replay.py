@@ -3,9 +3,9 @@
 Each collocation interval is re-run open-loop from the collocation's own state at its start, with the
 linear torque held at each step's midpoint, by the RK4 of the compiled kernel at ``replay.dt_s``
 (the integrator ``viability`` uses).  A solution passes when, at every fine step, the knee stays
-below the hyperextension threshold and the ZMP in the support region (within the stated
-tolerances), each interval ends where the collocation says it does (``replay.defect_deg``), and the
-final state is in the settling band.
+below the hyperextension threshold, the ZMP in the support region and the knee's and hip's speeds
+within the speed limit (within the stated tolerances), each interval ends where the collocation
+says it does (``replay.defect_deg``), and the final state is in the settling band.
 
 Why interval by interval, and not one open-loop run over the whole horizon: the upright pendulum
 is unstable, so a whole-horizon open-loop replay amplifies the 1e-9 differences between two
@@ -44,6 +44,8 @@ class ReplayResult:
     max_knee_deg: float  # the largest knee angle (positive: extension)
     zmp_min_m: float
     zmp_max_m: float
+    #: the knee's and hip's largest speed, deg/s
+    max_speed_deg_s: float
     final_error_deg: float  # the largest joint's distance from upright at the end
     open_loop_divergence_s: float  # when one whole-horizon open-loop run leaves defect_deg (inf: never)
     #: the intervals (indices into the mesh) that end further from the collocation than the tolerances, or in
@@ -73,12 +75,14 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
     tol = cfg.replay
     knee_lim = math.radians(th.hyperextension_deg + tol.angle_tol_deg)
     heel, toe = a.support_heel_m - tol.zmp_tol_m, a.support_toe_m + tol.zmp_tol_m
+    w_lim = math.inf if cfg.speed_limit_deg_s is None else math.radians(cfg.speed_limit_deg_s + tol.speed_tol_deg_s)
     bad: list[int] = []
     lim = math.radians(cfg.replay.defect_deg)  # the open-loop run's angles
     # row 0 restarts from the collocation's state at each interval; row 1 runs open-loop throughout
     open_loop = sol.x[0].copy()
     diverged = math.inf
     knee = float(sol.x[:, 1].max())
+    w_max = float(np.abs(sol.x[:, 4:]).max())
     zmin, zmax = math.inf, -math.inf
     defect, speed_defect = 0.0, 0.0
     for k, (m, h) in enumerate(zip(steps, lengths, strict=True)):
@@ -93,7 +97,9 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
             zmin, zmax = min(zmin, z), max(zmax, z)
             X = kernel.step_held(X, P, U, dt)
             knee = max(knee, float(X[0, 1]))
-            crossed = crossed or not (heel <= z <= toe and X[0, 1] < knee_lim)
+            w = float(np.abs(X[0, 4:]).max())
+            w_max = max(w_max, w)
+            crossed = crossed or not (heel <= z <= toe and X[0, 1] < knee_lim and w <= w_lim)
         err = np.degrees(np.abs(X[0] - sol.x[k + 1]))
         defect = max(defect, float(err[:3].max()))
         speed_defect = max(speed_defect, float(err[3:].max()))
@@ -113,6 +119,7 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
         and zmax <= a.support_toe_m + tol.zmp_tol_m
         and defect <= tol.defect_deg
         and speed_defect <= tol.speed_defect_deg_s
+        and w_max <= w_lim
         and final <= th.settle_band_deg + tol.angle_tol_deg
     )
     return ReplayResult(
@@ -122,6 +129,7 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
         max_knee_deg=math.degrees(knee),
         zmp_min_m=zmin,
         zmp_max_m=zmax,
+        max_speed_deg_s=math.degrees(w_max),
         final_error_deg=final,
         open_loop_divergence_s=diverged,
         bad_intervals=tuple(bad),

@@ -42,6 +42,7 @@ UNITS = {
     "replay_knee_deg": "deg (positive: extension)",
     "replay_zmp_min_m": "m from the ankle, anterior-positive",
     "replay_zmp_max_m": "m from the ankle, anterior-positive",
+    "replay_speed_deg_s": "deg/s (the knee's and hip's largest)",
     "open_loop_divergence_s": "s (inf: never)",
 }
 #: the outcomes that count as neither savable nor not savable

@@ -5,6 +5,8 @@ of each interval, and the knee and hip torques at the boundaries (linear in betw
 
 * the collocation equations of :math:`\dot x = f(x, u)` and continuity at the boundaries;
 * :math:`|u| \le u_{max}` (piecewise linear, so the bound holds in between too);
+* the knee's and hip's speeds within the actuators' speed limit at every boundary and collocation
+  point (``speed_limit_deg_s``; the replay checks in between);
 * at every boundary and collocation point: the knee below the hyperextension threshold, the vertical
   reaction non-negative and the ZMP in the support region, written without the division
   (:math:`x_{heel} f_y \le -(\tau - h f_x) \le x_{toe} f_y`);
@@ -187,8 +189,12 @@ class Transcription:
         self._ubg = np.concatenate(ubg)
         self._nx, self._nxc, self._nu = 6 * (n + 1), 6 * n * d, 2 * (n + 1)
         lim = cfg.torque_limit_nm
-        self._lbw = np.concatenate([np.full(self._nx + self._nxc, -np.inf), np.full(self._nu, -lim)])
-        self._ubw = np.concatenate([np.full(self._nx + self._nxc, np.inf), np.full(self._nu, lim)])
+        # the states' bounds: the knee's and hip's speeds (rows 4, 5 of X and Xc, column-major in w)
+        speed = np.full((self._nx + self._nxc) // 6 * 6, np.inf).reshape(-1, 6)
+        if cfg.speed_limit_deg_s is not None:
+            speed[:, 4:] = math.radians(cfg.speed_limit_deg_s)
+        self._lbw = np.concatenate([-speed.ravel(), np.full(self._nu, -lim)])
+        self._ubw = np.concatenate([speed.ravel(), np.full(self._nu, lim)])
 
     def guess(self, x0: Array) -> Array:
         """The cold start: the state moving linearly to upright over the first 40 % of the horizon, no torque.

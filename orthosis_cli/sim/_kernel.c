@@ -87,7 +87,7 @@
 #define N_SETTINGS 12
 
 /* -- the result row of okr_run_cells, and the recorded row of okr_run_trajectory --------------------- */
-#define N_FIELDS 13
+#define N_FIELDS 14
 #define N_REC 19
 
 /* the layout, for kernel.py: keep the order of LAYOUT_NAMES there */

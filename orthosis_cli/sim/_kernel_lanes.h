@@ -477,7 +477,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
             B.hx[0][j] = x[j];
             B.hf[0][j] = FN(bc)(0.0);
         }
-    double pk2[W], pk3[W], maxq2[W], maxdev[W], zmin[W], zmax[W], fdev[W], fspeed[W];
+    double pk2[W], pk3[W], maxq2[W], maxdev[W], zmin[W], zmax[W], fdev[W], fspeed[W], pkw[W];
     int64_t nout[W], last_out[W], first_fail[W], ns[W], stopped[W];
     int active[W], n_active = W;
     for (int l = 0; l < W; l++) {
@@ -489,7 +489,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
         last_out[l] = first_fail[l] = -1;
         stopped[l] = n_steps;
         active[l] = 1;
-        fdev[l] = fspeed[l] = 0.0;
+        fdev[l] = fspeed[l] = pkw[l] = 0.0;
     }
     VD lagk = L->r[R_LAG];
     for (int64_t step = 0; step <= n_steps; step++) {
@@ -543,6 +543,9 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
             double dev = fmax(fmax(fabs(q1 - HALF_PI), fabs(q2)), fabs(q3));
             double speed = fmax(fmax(fabs(x[3][l]), fabs(x[4][l])), fabs(x[5][l]));
             if (dev > maxdev[l]) maxdev[l] = dev;
+            /* the actuated joints' speed, which the device's speed limit bounds (the ankle is passive) */
+            double w = fmax(fabs(x[4][l]), fabs(x[5][l]));
+            if (w > pkw[l]) pkw[l] = w;
             if (zl < zmin[l]) zmin[l] = zl;
             if (zl > zmax[l]) zmax[l] = zl;
             /* with a threshold on the vertical reaction, an unloaded foot's ZMP is not judged */
@@ -604,6 +607,7 @@ static void FN(run_block)(const double *X0, const FN(Lanes) * L, const double *s
         r[10] = (double)first_fail[l];
         r[11] = fdev[l];
         r[12] = fspeed[l];
+        r[13] = pkw[l];
     }
 }
 

@@ -119,6 +119,7 @@ CELL_FIELDS = (
     "first_failure_step",
     "final_dev_rad",
     "final_speed_rad_s",
+    "peak_speed_rad_s",
 )
 N_FIELDS = len(CELL_FIELDS)
 #: columns of :func:`run_trajectory`'s record: the state, the integrators, applied torques, qdd, ZMP, L
@@ -509,7 +510,8 @@ def run_cells(
     max q2, max |q - q0| over joints, ZMP min and max, number of samples outside the
     support region, index of the last sample outside the settling band (-1 if none), the
     number of samples taken, the step at which the cell stopped, the sample of its first
-    failure (-1 if none), and the deviation and speed at its last sample.
+    failure (-1 if none), the deviation and speed at its last sample, and the peak speed of
+    the actuated joints (knee and hip), which the device's speed limit bounds.
 
     With ``early_stop`` a cell stops when its outcome is decided:
 

@@ -223,6 +223,6 @@ def cells(
             u[:, 0].max(), u[:, 1].max(), q[:, 1].max(), dev.max(), zmp.min(),
             zmp.max(), float(np.count_nonzero(~inside)), float(outside[-1]) if outside.size else -1.0,
             float(rec.shape[0]), float(stopped), float(failed[0]) if failed.size else -1.0, float(dev[-1]),
-            float(np.abs(qd[-1]).max()),
+            float(np.abs(qd[-1]).max()), float(np.abs(qd[:, 1:]).max()),
         ])  # fmt: skip
     return np.array(out, dtype=float).reshape(-1, kernel.N_FIELDS)

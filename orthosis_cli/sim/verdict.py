@@ -20,7 +20,13 @@ code   viability (:class:`Outcome`)  savable (:class:`SavableOutcome`)
 3      both (1 and 2)               unverified: an optimum the replay rejected
 4      destabilised                 (unused)
 5      no_balanced_ic               no_balanced_ic
+6      speed_limit                  (unused)
 =====  ===========================  ===========================================================
+
+``speed_limit`` is judged only where a campaign sets a speed limit (a viability map's
+``judging.speed_limit_deg_s``): a run free of every other failure whose knee or hip was faster than
+the limit, which a device with a speed fault stops.  A run that also failed otherwise keeps that
+failure's code.
 
 ``no_balanced_ic`` (Eq. 21 has no admissible ankle angle) has the same code in both, so that a
 figure or a comparison of two maps leaves out the same cells; :data:`NOT_DONE` marks a cell of a
@@ -53,6 +59,7 @@ class Outcome(enum.IntEnum):
     BOTH = 3
     DESTABILISED = 4
     NO_BALANCED_IC = 5
+    SPEED_LIMIT = 6
 
 
 class SavableOutcome(enum.IntEnum):
@@ -89,7 +96,7 @@ OUTCOME_NAMES = names(Outcome)
 #: savable outcome names by code
 SAVABLE_OUTCOME_NAMES = names(SavableOutcome)
 #: the failures of a viability map: a code that is neither viable nor a missing start
-FAILURES = (Outcome.KNEE_HYPEREXTENSION, Outcome.ZMP_EXIT, Outcome.BOTH, Outcome.DESTABILISED)
+FAILURES = (Outcome.KNEE_HYPEREXTENSION, Outcome.ZMP_EXIT, Outcome.BOTH, Outcome.DESTABILISED, Outcome.SPEED_LIMIT)
 #: the one rule of what a run must end in to be free of failure, in every campaign: ``viable`` alone.  A ZMP
 #: exit (the ZMP leaving the support region) is a failure, as in Sect. 4.2: a viability map's cell is then not
 #: viable, a robustness task does not succeed, a design's cell does not count.  Robustness and a design also
@@ -157,18 +164,22 @@ def column(raw: Array, name: str) -> Array:
 
 @dataclass(frozen=True)
 class Verdict:
-    """Each run's failures, whether it ended settled, and its peak actuator torque (Eq. 26)."""
+    """Each run's failures, whether it ended settled, its peak actuator torque (Eq. 26) and joint speed."""
 
     hyperextended: Array
     zmp_exit: Array
     destabilised: Array
     settled: Array
     peak_torque_nm: Array
+    #: the knee's and hip's peak speed, deg/s
+    peak_speed_deg_s: Array
+    #: faster than the campaign's speed limit (all False where it sets none)
+    over_speed: Array
 
     @property
     def viable(self) -> Array:
-        """No failure of Sect. 4.2: neither hyperextended, nor a ZMP exit, nor destabilised."""
-        return np.asarray(~(self.hyperextended | self.zmp_exit | self.destabilised))
+        """No failure: neither hyperextended, nor a ZMP exit, nor destabilised (Sect. 4.2), nor over the speed limit."""
+        return np.asarray(~(self.hyperextended | self.zmp_exit | self.destabilised | self.over_speed))
 
     @property
     def success(self) -> Array:
@@ -179,30 +190,38 @@ class Verdict:
         """Each run's :class:`Outcome` code (int8)."""
         h, z = self.hyperextended, self.zmp_exit
         code = np.where(h & z, Outcome.BOTH, np.where(h, Outcome.KNEE_HYPEREXTENSION, np.where(z, Outcome.ZMP_EXIT, 0)))
+        code = np.where((code == 0) & self.over_speed, Outcome.SPEED_LIMIT, code)
         return np.where(self.destabilised, Outcome.DESTABILISED, code).astype(np.int8)
 
 
 @dataclass(frozen=True)
 class Limits:
-    """The thresholds of Sect. 4.2 in the kernel's units (rad): what :func:`judge` compares against."""
+    """The thresholds of Sect. 4.2 in the kernel's units (rad): what :func:`judge` compares against.
+
+    ``speed_rad_s``: the knee's and hip's speed limit, infinite where the campaign judges none.
+    """
 
     hyper_rad: float
     destab_rad: float
     band_rad: float
+    speed_rad_s: float = math.inf
 
     @classmethod
-    def of(cls, thresholds: MetricThresholds) -> Limits:
-        """The limits of a config's thresholds (deg).
+    def of(cls, thresholds: MetricThresholds, speed_limit_deg_s: float | None = None) -> Limits:
+        """The limits of a config's thresholds (deg) and speed limit (deg/s, None: none).
 
         Parameters
         ----------
         thresholds : MetricThresholds
             Hyperextension, destabilisation and settling band, deg.
+        speed_limit_deg_s : float, optional
+            A run whose knee or hip is faster fails (``speed_limit``).
         """
         return cls(
             math.radians(thresholds.hyperextension_deg),
             math.radians(thresholds.destabilised_deg),
             math.radians(thresholds.settle_band_deg),
+            math.inf if speed_limit_deg_s is None else math.radians(speed_limit_deg_s),
         )
 
 
@@ -212,7 +231,8 @@ def judge(raw: Array, limits: Limits) -> Verdict:
     * hyperextended: the knee's largest angle at or beyond ``hyper_rad``;
     * ZMP exit: some sample outside the support region (the kernel counts them);
     * destabilised: some joint more than ``destab_rad`` from upright;
-    * settled: every joint within ``band_rad`` of upright at the last sample.
+    * settled: every joint within ``band_rad`` of upright at the last sample;
+    * over the speed limit: the knee or the hip faster than ``speed_rad_s`` at some sample.
 
     Parameters
     ----------
@@ -227,4 +247,6 @@ def judge(raw: Array, limits: Limits) -> Verdict:
         destabilised=column(raw, "max_dev_rad") > limits.destab_rad,
         settled=column(raw, "final_dev_rad") <= limits.band_rad,
         peak_torque_nm=np.maximum(column(raw, "peak_torque_knee_nm"), column(raw, "peak_torque_hip_nm")),
+        peak_speed_deg_s=np.degrees(column(raw, "peak_speed_rad_s")),
+        over_speed=column(raw, "peak_speed_rad_s") > limits.speed_rad_s,
     )

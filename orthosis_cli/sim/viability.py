@@ -36,10 +36,10 @@ Array = NDArray[Any]
 
 # the outcome codes, defined in verdict.py; named here too for the map's readers
 OUTCOME_NAMES = verdict.OUTCOME_NAMES
-VIABLE, HYPER, ZMP_EXIT, BOTH, DESTABILISED, NO_IC = (int(c) for c in verdict.Outcome)
+VIABLE, HYPER, ZMP_EXIT, BOTH, DESTABILISED, NO_IC, OVER_SPEED = (int(c) for c in verdict.Outcome)
 NOT_DONE = verdict.NOT_DONE
 #: per-cell datasets besides /outcome
-CELL_DATASETS = ("peak_torque_nm", "settling_time_s", "ankle_deg", "zmp_min_m", "zmp_max_m")
+CELL_DATASETS = ("peak_torque_nm", "settling_time_s", "ankle_deg", "zmp_min_m", "zmp_max_m", "peak_speed_deg_s")
 
 
 @dataclass(frozen=True)
@@ -109,13 +109,21 @@ class JudgingConfig:
 
     The knee's mechanical stop (b) is a plant option (``plant.knee_stop``), the grid and horizon
     (e) are ``grid`` and ``duration_s``.
+
+    ``speed_limit_deg_s`` is the device's, not the paper's: a cell free of every other failure
+    whose knee or hip ran faster than this (deg/s; the actuators' 480 deg/s, where the rig faults)
+    is a failure, ``speed_limit``.  Null (the default): every map stores each cell's peak speed
+    and judges none.
     """
 
     stop_at_first_failure: bool = False
     zmp_supported_mass_kg: float | None = None
     zmp_min_vertical_force_n: float | None = None
+    speed_limit_deg_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.speed_limit_deg_s is not None:
+            positive(self.speed_limit_deg_s, "speed_limit_deg_s")
         if self.zmp_supported_mass_kg is not None:
             positive(self.zmp_supported_mass_kg, "zmp_supported_mass_kg")
         if self.zmp_min_vertical_force_n is not None and not math.isfinite(self.zmp_min_vertical_force_n):
@@ -219,9 +227,10 @@ def classify(raw: Array, X0: Array, cfg: ViabilityConfig) -> dict[str, Array]:
     res: dict[str, Array] = {k: np.full(n, np.nan) for k in CELL_DATASETS}
     res["ankle_deg"] = np.degrees(X0[:, 0] - math.pi / 2)
     if raw.shape[0]:
-        v = verdict.judge(raw, verdict.Limits.of(th))
+        v = verdict.judge(raw, verdict.Limits.of(th, cfg.judging.speed_limit_deg_s))
         outcome[ok] = v.codes()
         res["peak_torque_nm"][ok] = v.peak_torque_nm
+        res["peak_speed_deg_s"][ok] = v.peak_speed_deg_s
         settle_idx = verdict.column(raw, "last_outside_band") + 1
         res["settling_time_s"][ok] = np.where(
             (settle_idx <= cfg.n_steps) & ~v.destabilised, settle_idx * cfg.engine.dt_s, np.nan
@@ -401,6 +410,7 @@ def reference_cells(
                 float(failed[0]) if failed.size else -1.0,
                 float(dev[-1]),
                 float(np.abs(X[-1, 3:]).max()),
+                float(np.abs(X[:, 4:6]).max()),
             ]
         )
     raw = np.array(rows, dtype=float).reshape(-1, kernel.N_FIELDS)

@@ -12,6 +12,7 @@ the partial file and the merge's cover check are :mod:`orthosis_cli.shards`'.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,12 +27,14 @@ from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
 from orthosis_cli.model import Model
+from orthosis_cli.model.actuators import SPEED_LIMIT_DEG_PER_S
 from orthosis_cli.model.plant import Plant
 from orthosis_cli.sim import kernel
 from orthosis_cli.sim.viability import (
     CELL_DATASETS,
     NOT_DONE,
     OUTCOME_NAMES,
+    VIABLE,
     ChunkTask,
     ViabilityConfig,
     engine_settings,
@@ -408,9 +411,33 @@ def read_map(path: str | Path) -> ViabilityMap:
                 knee_deg=fh["knee_deg"][()],
                 hip_deg=fh["hip_deg"][()],
                 outcome=fh["outcome"][()],
-                maps={k: fh[k][()] for k in CELL_DATASETS},
+                # a map of an earlier version has no peak speeds: NaN, as for a cell that did not run
+                maps={
+                    k: fh[k][()] if k in fh or k != "peak_speed_deg_s" else np.full(fh["outcome"].shape, np.nan)
+                    for k in CELL_DATASETS
+                },
                 fractions=fr,
                 attrs={k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()},
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: viability artefact lacks {exc}") from None
+
+
+def speed_summary(vmap: ViabilityMap) -> dict[str, float | int]:
+    """The map's peak knee/hip speed and how many viable cells ran faster than the actuators' limit.
+
+    The cells a map judges ``viable`` there would stop on a device that faults at its speed limit
+    (the rig's SPEED fault); ``judging.speed_limit_deg_s`` makes them failures.
+
+    Parameters
+    ----------
+    vmap : ViabilityMap
+        A whole map.
+    """
+    speed = vmap.maps["peak_speed_deg_s"]
+    viable = (vmap.outcome == VIABLE) & np.isfinite(speed)
+    return {
+        "viable_peak_deg_s": float(speed[viable].max()) if viable.any() else math.nan,
+        "limit_deg_s": SPEED_LIMIT_DEG_PER_S,
+        "viable_over_limit": int(np.count_nonzero(viable & (speed > SPEED_LIMIT_DEG_PER_S))),
+    }
