@@ -48,3 +48,8 @@ replay:
   speed_defect_deg_s: 10.0
   speed_tol_deg_s: 1.0      # over the speed limit
 chunk_cells: 13             # one hip row: each cell warm-starts from its knee neighbour
+# A whole map's infeasible cells solved again (IPOPT's verdict is local): from each savable neighbour's
+# optimum, and from the run of each --confirm-with controller that stays viable longest there
+confirm:
+  neighbours: true
+  max_iter: 500             # IPOPT's limit for each of these solves

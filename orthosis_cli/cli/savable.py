@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
@@ -46,6 +47,14 @@ def main(
     json_: JsonOpt = False,
     quiet: QuietOpt = False,
     plot: PlotOpt = None,
+    confirm_with: Annotated[
+        Optional[list[Path]],
+        typer.Option(
+            "--confirm-with",
+            metavar="CONTROLLER",
+            help="A controller whose run from each infeasible start is another start for it (repeatable).",
+        ),
+    ] = None,
     debug: DebugOpt = False,
 ) -> None:
     """Trajectory optimisation of every balanced start of a grid: which could any controller stand up?"""
@@ -67,5 +76,6 @@ def main(
                 overwrite=overwrite,
                 notify=silent if quiet else progress,
                 progress=bar.update,
+                confirm_with=confirm_with or (),
             )
         finish(res, json_)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from orthosis_cli import artefacts, plots, shards
 from orthosis_cli.config import dump_yaml, load
+from orthosis_cli.control.controllers import make_controller, read_spec
 from orthosis_cli.jobs import JobResult, Notify, quiet
 from orthosis_cli.jobs.viability import fraction_lines
 from orthosis_cli.model.io import load_model
@@ -31,6 +32,7 @@ def run(
     overwrite: bool = False,
     notify: Notify = quiet,
     progress: Callable[[int, int], None] | None = None,
+    confirm_with: Sequence[Path] = (),
 ) -> JobResult:
     """Solve the savable problem of every balanced start of the grid, replay each optimum, write the map.
 
@@ -58,12 +60,18 @@ def run(
         Progress lines (stderr).
     progress : callable, optional
         ``progress(done, total)`` over chunks.
+    confirm_with : sequence of Path
+        Controller files whose runs are further starts for the infeasible cells (each cell tries the one
+        that stays viable longest there).
     """
     cfg = load(SavableConfig, config, sets)
     sh = shards.parse_shard(shard)
     m = load_model(model, model_sets)
+    controllers = {str(p): make_controller(read_spec(p), m) for p in confirm_with}
+    if confirm_with and sh != (1, 1):
+        notify("savable: note: --confirm-with: a shard is not confirmed (a cell's neighbours may be another's)")
     prov = artefacts.Provenance.for_inputs(
-        artefacts.SAVABLE_KIND, [model, config], dump_yaml(cfg), model_overrides=list(model_sets)
+        artefacts.SAVABLE_KIND, [model, config, *confirm_with], dump_yaml(cfg), model_overrides=list(model_sets)
     )
     artefacts.check_outputs(overwrite, out, plot)  # before connecting to workers or a cluster
     store.grid_starts(m, cfg)  # a grid without a balanced start is refused before any work
@@ -86,7 +94,17 @@ def run(
     with make_executor(workers, dask) as ex:
         notify(f"savable: {cfg.grid.knee_points} x {cfg.grid.hip_points} cells on {ex.description}")
         res = store.run(
-            m, cfg, out, prov, executor=ex, shard=sh, resume=resume, overwrite=overwrite, progress=on_progress
+            m,
+            cfg,
+            out,
+            prov,
+            executor=ex,
+            shard=sh,
+            resume=resume,
+            overwrite=overwrite,
+            progress=on_progress,
+            controllers=controllers,
+            notify=notify,
         )
     notes = []
     if plot is not None:
@@ -103,8 +121,17 @@ def run(
         "fractions": res.fractions,
         "chunks": {"total": res.chunks_total, "computed": res.chunks_run, "resumed": res.chunks_total - res.chunks_run},
         "solver_seconds_per_cell": None if math.isnan(spc) else spc,
+        "confirmation": res.confirmation,
     }
     lines = [*fraction_lines(res.fractions)]
+    if res.confirmation is not None:
+        c = res.confirmation
+        lines.append(
+            f"confirmation: {c['cells']} infeasible cells solved again from {c['starts']} other starts: "
+            f"{c['savable_from_neighbour']} savable from a neighbour's optimum, {c['savable_from_controller']} from a "
+            f"controller's run, {c['unverified']} unverified, {c['confirmed_infeasible']} confirmed infeasible; "
+            f"{c['no_other_start']} with no other start"
+        )
     if not math.isnan(spc):
         lines.append(f"IPOPT {spc:.2f} s a cell (every start tried)")
     lines.append(f"wrote {out}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from orthosis_cli.report import manifest
 from orthosis_cli.report.common import TORQUE_LIMIT_NM, json_of, stood_up, wall_time
@@ -35,6 +36,9 @@ def section_savable(out: Path) -> list[str]:
     secs = spc.get("solver_seconds_per_cell")
     lim = smap.maps["replay_defect_deg"][savable]
     div = smap.maps["open_loop_divergence_s"][savable]
+    cfg = yaml.safe_load(str(smap.attrs.get("config", ""))) or {}
+    bound = cfg.get("speed_limit_deg_s") if isinstance(cfg, dict) else None
+    speed_limit = f"{bound:g} deg/s" if bound is not None else "no bound (speed_limit_deg_s: null)"
     lines = [
         "",
         "## Beyond the paper: the ceiling, which starts any controller could stand up (`orthosis savable`)",
@@ -42,8 +46,9 @@ def section_savable(out: Path) -> list[str]:
         f"Direct collocation (CasADi, IPOPT) of every balanced start of a {smap.knee_deg.size} x "
         f"{smap.hip_deg.size} grid over knee {smap.knee_deg[0]:g}..{smap.knee_deg[-1]:g} deg and hip "
         f"{smap.hip_deg[0]:g}..{smap.hip_deg[-1]:g} deg: a torque history within {TORQUE_LIMIT_NM:g} Nm that ends "
-        "in the settling band with the knee below its hyperextension threshold and the ZMP in the support region "
-        "throughout, on `configs/paper/model.yaml` ([map](savable.png)).",
+        "in the settling band with the knee below its hyperextension threshold, the ZMP in the support region "
+        f"and the knee's and hip's speeds within {speed_limit} throughout, on `configs/paper/model.yaml` "
+        "([map](savable.png)).",
         "",
         f"- savable {100 * fr.get('savable', 0):.1f}%, infeasible (IPOPT's local verdict) "
         f"{100 * fr.get('infeasible', 0):.1f}%, undecided {100 * fr.get('undecided', 0):.1f}%, unverified "
@@ -54,7 +59,9 @@ def section_savable(out: Path) -> list[str]:
     if n_sav:
         lines.append(
             f"- replay of the {n_sav} savable optima, interval by interval on the compiled RK4 at 1 ms: largest "
-            f"angle defect {np.nanmax(lim):.3f} deg; one open-loop run of the whole horizon leaves 0.1 deg after a "
+            f"angle defect {np.nanmax(lim):.3f} deg, fastest knee or hip "
+            f"{np.nanmax(smap.maps['replay_speed_deg_s'][savable]):.0f} deg/s; one open-loop run of the whole "
+            "horizon leaves 0.1 deg after a "
             f"median {np.nanmedian(div):.2f} s (the upright plant is unstable, so no open-loop replay can "
             "check 5 s)."
         )

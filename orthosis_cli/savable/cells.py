@@ -85,13 +85,23 @@ def cached_transcription(model: Model, cfg: SavableConfig) -> Transcription:
     return _CACHE[key]
 
 
-def _confirm(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solution, Any, int, float]:
+def verify_optimum(tr: Transcription, x0: Array, sol: Solution) -> tuple[bool, Solution, Any, int, float]:
     """Replay an optimum; if it fails, re-solve with the margins (from it, then cold) and replay those;
     if those fail too, refine the mesh where the replay failed (:mod:`orthosis_cli.savable.refine`).
 
     From the optimum itself the margin solve takes a fraction of a second; the cold one is slower but
     lands elsewhere more often (on one start of the coarse map it was the only one that passed).  The
-    solution kept after refinement is on its own finer mesh.
+    solution kept after refinement is on its own finer mesh.  Returns ``(passed, the solution kept, its
+    replay, IPOPT iterations, seconds)``.
+
+    Parameters
+    ----------
+    tr : Transcription
+        The NLP.
+    x0 : ndarray
+        The start (6,).
+    sol : Solution
+        An optimum of the problem on the exact thresholds.
     """
     rep = replay(tr.model, tr.cfg, sol)
     if rep.passed:
@@ -150,7 +160,7 @@ def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int
         iterations += sol.iterations
         seconds += sol.seconds
         if sol.succeeded:
-            ok, kept, rep, it, sec = _confirm(tr, x0, sol)
+            ok, kept, rep, it, sec = verify_optimum(tr, x0, sol)
             iterations += it
             seconds += sec
             return (SAVABLE if ok else UNVERIFIED), kept, rep, iterations, seconds

@@ -155,6 +155,23 @@ class ReplayConfig:
 
 
 @dataclass(frozen=True)
+class ConfirmConfig:
+    """Confirming a whole map's infeasible cells (:mod:`orthosis_cli.savable.confirm`).
+
+    ``neighbours``: solve each again from the optima of the savable cells next to it.  The runs of
+    ``--confirm-with`` controllers are further starts.  ``max_iter``: IPOPT's limit for each of these
+    solves (a warm start near a feasible point converges in a few hundred iterations; an infeasible
+    verdict takes up to the solver's whole limit).
+    """
+
+    neighbours: bool = True
+    max_iter: int = 500
+
+    def __post_init__(self) -> None:
+        require(self.max_iter >= 1, "confirm.max_iter", f"must be at least 1, got {self.max_iter}")
+
+
+@dataclass(frozen=True)
 class SavableConfig:
     """Body of ``configs/paper/savable.yaml``."""
 
@@ -169,6 +186,7 @@ class SavableConfig:
     solver: SolverConfig = field(default_factory=SolverConfig)
     replay: ReplayConfig = field(default_factory=ReplayConfig)
     chunk_cells: int = 13
+    confirm: ConfirmConfig = field(default_factory=ConfirmConfig)
 
     @property
     def scenario(self) -> Scenario:

@@ -23,9 +23,21 @@ from numpy.typing import NDArray
 from orthosis_cli import artefacts, shards
 from orthosis_cli.artefacts import SAVABLE_KIND
 from orthosis_cli.config import dump_yaml
+from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
 from orthosis_cli.model import Model
-from orthosis_cli.savable.cells import CELL_DATASETS, NO_IC, NOT_DONE, OUTCOME_NAMES, SAVABLE, ChunkTask, run_chunk
+from orthosis_cli.parallel import ordered
+from orthosis_cli.savable import confirm
+from orthosis_cli.savable.cells import (
+    CELL_DATASETS,
+    INFEASIBLE_CODE,
+    NO_IC,
+    NOT_DONE,
+    OUTCOME_NAMES,
+    SAVABLE,
+    ChunkTask,
+    run_chunk,
+)
 from orthosis_cli.savable.config import SavableConfig
 from orthosis_cli.savable.transcription import STATUS_NAMES
 from orthosis_cli.sim.viability import initial_states
@@ -119,6 +131,8 @@ class SavableRun:
     chunks_total: int
     shard: tuple[int, int]
     seconds_per_cell: float
+    #: what confirming the infeasible cells found (:func:`orthosis_cli.savable.confirm.apply`); None: not confirmed
+    confirmation: dict[str, int] | None = None
 
 
 def run(
@@ -133,12 +147,17 @@ def run(
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     stop_after: int | None = None,
+    controllers: dict[str, Controller] | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> SavableRun:
     """Solve every balanced start of the grid (or of one shard) and write the map.
 
     The chunks stream into ``OUT.partial.h5`` (:mod:`orthosis_cli.shards`): an interrupted run keeps
-    every finished chunk there, and ``resume`` continues it.  The artefact is written when every chunk
-    of the shard is done, and the partial file removed.
+    every finished chunk there, and ``resume`` continues it.  When every chunk is done, a whole map
+    (not a shard: a cell's neighbours may be another's) has its infeasible cells confirmed
+    (:mod:`orthosis_cli.savable.confirm`) unless ``confirm.neighbours`` is off and no controller is
+    given; an interruption there keeps the chunks, and a resume confirms again.  Then the artefact
+    is written and the partial file removed.
 
     Parameters
     ----------
@@ -162,6 +181,10 @@ def run(
         ``progress(done, total)`` after each chunk, those kept from before included.
     stop_after : int, optional
         Interrupt (as Ctrl-C does) after this many chunks finished in this call.
+    controllers : dict, optional
+        Controllers by label whose runs are starts for confirming the infeasible cells.
+    notify : callable, optional
+        A line on the confirmation's progress.
     """
     outp = Path(out)
     artefacts.check_output(outp, overwrite)  # before any cell is solved
@@ -205,6 +228,17 @@ def run(
             progress=progress,
             stop_after=stop_after,
         )
+        confirmation = None
+        if shard == (1, 1) and (cfg.confirm.neighbours or controllers):
+            todo = confirm.tasks(model, cfg, X0, flat, (hip.size, nk), np.asarray(cfg.mesh), controllers or {})
+            if notify is not None:
+                n_inf = int(np.count_nonzero(flat["outcome"] == INFEASIBLE_CODE))
+                notify(
+                    f"savable: confirming {len(todo)} of {n_inf} infeasible cells from "
+                    f"{sum(len(t.starts) for t in todo)} other starts"
+                )
+            done = [r for _, r in ordered(_imap(executor, confirm.confirm_cell, todo), len(todo))]
+            confirmation = confirm.apply(flat, list(zip(todo, done, strict=True)))
         outcome = flat["outcome"].reshape(hip.size, nk)
         fr = fractions(outcome)
         with artefacts.write_h5(outp, prov, overwrite) as fh:
@@ -214,6 +248,12 @@ def run(
             fh.attrs["shard"] = shards.label(shard)
             fh.attrs["chunks_done"] = json.dumps(sorted(chunks))
             _write_maps(fh, knee, hip, flat, np.asarray(cfg.mesh))
+            fh.attrs["confirmed"] = confirmation is not None
+            if confirmation is not None:
+                cd = fh.create_dataset("confirmation", data=flat["confirmation"].reshape(hip.size, nk))
+                cd.attrs["names"] = json.dumps(list(confirm.CONFIRMATION_NAMES))
+                cd.attrs["meaning"] = "what solving each infeasible cell again from other starts found"
+                cd.attrs["counts"] = json.dumps(confirmation)
             grp = fh.create_group("fractions")
             for k, v in fr.items():
                 grp.attrs[k] = v
@@ -229,7 +269,14 @@ def run(
         chunks_total=len(chunks),
         shard=shard,
         seconds_per_cell=seconds / solved if solved else float("nan"),
+        confirmation=confirmation,
     )
+
+
+def _imap(executor: Any, fn: Callable[[Any], Any], items: list[Any]) -> Any:
+    if executor is None:
+        return ((i, fn(item)) for i, item in enumerate(items))
+    return executor.imap_unordered(fn, items)
 
 
 def _create_partial(
@@ -295,6 +342,9 @@ class SavableMap:
     x: Array
     u: Array
     attrs: dict[str, Any]
+    #: what confirming the infeasible cells found, per cell (:data:`~orthosis_cli.savable.confirm.CONFIRMATION_NAMES`);
+    #: None: the map was not confirmed (a shard, a merge of shards, or a map of an earlier version)
+    confirmation: Array | None = None
 
     @property
     def complete(self) -> bool:
@@ -321,12 +371,17 @@ def read_savable(path: str | Path) -> SavableMap:
                 hip_deg=fh["hip_deg"][()],
                 outcome=fh["outcome"][()],
                 solver_status=fh["solver_status"][()],
-                maps={k: fh[k][()] for k in CELL_DATASETS},
+                # a map of an earlier version has no replay speeds: NaN
+                maps={
+                    k: fh[k][()] if k in fh or k != "replay_speed_deg_s" else np.full(fh["outcome"].shape, np.nan)
+                    for k in CELL_DATASETS
+                },
                 fractions={k: float(v) for k, v in fh["fractions"].attrs.items() if k in OUTCOME_NAMES},
                 t=fh["trajectories/t"][()],
                 x=fh["trajectories/x"][()],
                 u=fh["trajectories/u"][()],
                 attrs={k: (v.item() if hasattr(v, "item") else v) for k, v in fh.attrs.items()},
+                confirmation=fh["confirmation"][()] if "confirmation" in fh else None,
             )
         except KeyError as exc:
             raise ArtefactError(f"{path}: savable artefact lacks {exc}") from None
