@@ -25,6 +25,7 @@ from orthosis_cli.cli.options import (
     finish,
     overrides,
     progress,
+    shipped,
     silent,
 )
 from orthosis_cli.cli.progress import ProgressBar
@@ -52,6 +53,7 @@ def main(
         typer.Option(
             "--confirm-with",
             metavar="CONTROLLER",
+            callback=lambda values: [shipped(v) for v in values] if values else values,
             help="A controller whose run from each infeasible start is another start for it (repeatable).",
         ),
     ] = None,

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -65,6 +67,19 @@ def section_savable(out: Path) -> list[str]:
             f"median {np.nanmedian(div):.2f} s (the upright plant is unstable, so no open-loop replay can "
             "check 5 s)."
         )
+    if smap.confirmation is not None:
+        counts = json.loads(str(smap.attrs.get("confirmation_counts", "{}"))) or _counts(smap.confirmation)
+        lines.append(
+            f"- confirmation (IPOPT's infeasible is a local verdict): {counts.get('cells', 0)} infeasible cells solved "
+            f"again from {counts.get('starts', 'their')} other starts (the optima of their savable neighbours and the "
+            "runs of the `--confirm-with` controllers): "
+            f"{counts.get('savable_from_neighbour', 0)} savable from a neighbour's optimum, "
+            f"{counts.get('savable_from_controller', 0)} from a controller's run, {counts.get('unverified', 0)} "
+            f"unverified (an optimum the replay rejects), {counts.get('confirmed_infeasible', 0)} confirmed "
+            f"infeasible, {counts.get('no_other_start', 0)} infeasible with no other start."
+        )
+    else:
+        lines.append("- not confirmed: the infeasible cells are IPOPT's first verdicts (a sharded map).")
     lines += [
         "",
         "| structure | controller | stands up (viable, settled, within the limit) | fraction of the possible "
@@ -96,3 +111,10 @@ def section_savable(out: Path) -> list[str]:
         "share.",
     ]
     return lines
+
+
+def _counts(confirmation: Any) -> dict[str, int]:
+    from orthosis_cli.savable.confirm import CONFIRMATION_NAMES
+
+    counts = {name: int(np.count_nonzero(confirmation == k)) for k, name in enumerate(CONFIRMATION_NAMES)}
+    return counts | {"cells": int(np.count_nonzero((confirmation >= 1) & (confirmation <= 4)))}

@@ -253,7 +253,7 @@ def run(
                 cd = fh.create_dataset("confirmation", data=flat["confirmation"].reshape(hip.size, nk))
                 cd.attrs["names"] = json.dumps(list(confirm.CONFIRMATION_NAMES))
                 cd.attrs["meaning"] = "what solving each infeasible cell again from other starts found"
-                cd.attrs["counts"] = json.dumps(confirmation)
+                fh.attrs["confirmation_counts"] = json.dumps(confirmation)
             grp = fh.create_group("fractions")
             for k, v in fr.items():
                 grp.attrs[k] = v
