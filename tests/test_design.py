@@ -58,6 +58,7 @@ def _row(**kw: float) -> np.ndarray:
         "first_failure_step": -1.0,
         "final_dev_rad": 0.01,
         "final_speed_rad_s": 0.0,
+        "peak_speed_rad_s": 3.0,
     }
     base.update(kw)
     return np.array([base[f] for f in kernel.CELL_FIELDS])
