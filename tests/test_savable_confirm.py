@@ -53,7 +53,7 @@ def test_an_infeasible_verdict_beside_a_savable_optimum_is_solved_again_from_it(
     assert [s.source for s in todo[0].starts] == [confirm.FROM_NEIGHBOUR]
     _, r = confirm.confirm_cell(todo[0])
     assert r["outcome"] == SAVABLE and r["confirmation"] == confirm.FROM_NEIGHBOUR
-    counts = confirm.apply(flat, [(todo[0], r)])
+    counts = confirm.apply(flat, [(todo[0], r)], tr.t)
     assert flat["outcome"].tolist() == [SAVABLE, SAVABLE]
     assert flat["confirmation"].tolist() == [confirm.NOT_INFEASIBLE, confirm.FROM_NEIGHBOUR]
     assert np.isfinite(flat["x"][1]).all() and flat["effort_nm2s"][1] > 0
@@ -90,7 +90,7 @@ def test_a_start_nothing_within_the_limit_saves_stays_infeasible_and_is_marked_c
     assert len(todo) == 1 and [s.source for s in todo[0].starts] == [confirm.FROM_CONTROLLER]
     _, r = confirm.confirm_cell(todo[0])
     assert r["outcome"] == INFEASIBLE_CODE and r["confirmation"] == confirm.CONFIRMED
-    confirm.apply(flat, [(todo[0], r)])
+    confirm.apply(flat, [(todo[0], r)], tr.t)
     assert flat["confirmation"].tolist() == [confirm.CONFIRMED]
 
 

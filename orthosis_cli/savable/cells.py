@@ -169,6 +169,37 @@ def solve_cell(tr: Transcription, x0: Array, warm: Solution | None) -> tuple[int
     return code, sol, None, iterations, seconds
 
 
+def write_cell(res: dict[str, Array], i: int, sol: Solution, rep: Any, savable: bool, mesh: Array) -> None:
+    """Cell ``i``'s replay figures and, when it is savable, its effort, peak torque and optimum.
+
+    Parameters
+    ----------
+    res : dict
+        Per-cell maps and trajectories (:data:`CELL_DATASETS`, ``x``, ``u``), written in place.
+    i : int
+        The cell's index in them.
+    sol : Solution
+        The solution kept.
+    rep : ReplayResult or None
+        Its replay (None: no optimum was found).
+    savable : bool
+        Whether the cell is savable.
+    mesh : ndarray
+        The map's interval boundaries: a refined optimum is written at them.
+    """
+    if rep is not None:
+        res["replay_defect_deg"][i] = rep.max_defect_deg
+        res["replay_knee_deg"][i] = rep.max_knee_deg
+        res["replay_zmp_min_m"][i] = rep.zmp_min_m
+        res["replay_zmp_max_m"][i] = rep.zmp_max_m
+        res["replay_speed_deg_s"][i] = rep.max_speed_deg_s
+        res["open_loop_divergence_s"][i] = rep.open_loop_divergence_s
+    if savable:
+        res["effort_nm2s"][i] = sol.effort
+        res["peak_torque_nm"][i] = float(np.abs(sol.u).max())
+        res["x"][i], res["u"][i] = on_mesh(sol, mesh)
+
+
 def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
     """Solve one chunk's cells in order: ``(chunk index, per-cell maps and trajectories)``.
 
@@ -194,17 +225,7 @@ def run_chunk(task: ChunkTask) -> tuple[int, dict[str, Array]]:
         res["solver_status"][i] = status_code(sol.status)
         res["iterations"][i] = iters
         res["solve_seconds"][i] = secs
-        if rep is not None:
-            res["replay_defect_deg"][i] = rep.max_defect_deg
-            res["replay_knee_deg"][i] = rep.max_knee_deg
-            res["replay_zmp_min_m"][i] = rep.zmp_min_m
-            res["replay_zmp_max_m"][i] = rep.zmp_max_m
-            res["replay_speed_deg_s"][i] = rep.max_speed_deg_s
-            res["open_loop_divergence_s"][i] = rep.open_loop_divergence_s
-        if code == SAVABLE:
-            res["effort_nm2s"][i] = sol.effort
-            res["peak_torque_nm"][i] = float(np.abs(sol.u).max())
-            res["x"][i], res["u"][i] = on_mesh(sol, tr.t)  # a refined optimum at the map's own boundaries
+        write_cell(res, i, sol, rep, code == SAVABLE, tr.t)
         # only the cell just before is a neighbour worth starting from: inside a region nothing saves,
         # a cold start is the one attempt, not a second after a stale warm start
         warm = None

@@ -31,9 +31,15 @@ from numpy.typing import NDArray
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.model import Model
 from orthosis_cli.model.plant import Plant
-from orthosis_cli.savable.cells import INFEASIBLE_CODE, SAVABLE, UNVERIFIED, cached_transcription, verify_optimum
+from orthosis_cli.savable.cells import (
+    INFEASIBLE_CODE,
+    SAVABLE,
+    UNVERIFIED,
+    cached_transcription,
+    verify_optimum,
+    write_cell,
+)
 from orthosis_cli.savable.config import SavableConfig
-from orthosis_cli.savable.refine import on_mesh
 from orthosis_cli.sim import kernel, sampled
 
 Array = NDArray[Any]
@@ -90,7 +96,7 @@ def confirm_cell(task: ConfirmTask) -> tuple[int, dict[str, Any]]:
     tr = cached_transcription(task.model, task.cfg)
     cap = task.cfg.confirm.max_iter
     iterations, seconds = 0, 0.0
-    unverified: tuple[Any, str] | None = None
+    unverified: tuple[Any, Any, str] | None = None
     for start in task.starts:
         sol = tr.solve(task.x0, tr.guess_from(start.t, start.x, start.u), backoff=False, max_iter=cap)
         iterations += sol.iterations
@@ -101,16 +107,15 @@ def confirm_cell(task: ConfirmTask) -> tuple[int, dict[str, Any]]:
         iterations += it
         seconds += sec
         if ok:
-            x, u = on_mesh(kept, tr.t)
-            res = {"outcome": SAVABLE, "confirmation": start.source, "by": start.label, "effort": kept.effort}
-            res |= {"x": x, "u": u, "replay": rep, "peak_torque_nm": float(np.abs(kept.u).max())}
+            res = {"outcome": SAVABLE, "confirmation": start.source, "by": start.label, "solution": kept, "replay": rep}
             return task.index, res | {"iterations": iterations, "seconds": seconds, "status": kept.status}
         if unverified is None:
-            unverified = (rep, start.label)
+            unverified = (kept, rep, start.label)
     if unverified is not None:
-        res = {"outcome": UNVERIFIED, "confirmation": OPTIMUM_UNVERIFIED, "by": unverified[1], "replay": unverified[0]}
-        return task.index, res | {"iterations": iterations, "seconds": seconds, "status": "Solve_Succeeded"}
-    res = {"outcome": INFEASIBLE_CODE, "confirmation": CONFIRMED, "by": "", "replay": None}
+        sol, rep, by = unverified
+        res = {"outcome": UNVERIFIED, "confirmation": OPTIMUM_UNVERIFIED, "by": by, "solution": sol, "replay": rep}
+        return task.index, res | {"iterations": iterations, "seconds": seconds, "status": sol.status}
+    res = {"outcome": INFEASIBLE_CODE, "confirmation": CONFIRMED, "by": "", "solution": None, "replay": None}
     return task.index, res | {"iterations": iterations, "seconds": seconds, "status": None}
 
 
@@ -232,7 +237,7 @@ def tasks(
     return out
 
 
-def apply(flat: dict[str, Array], results: list[tuple[ConfirmTask, dict[str, Any]]]) -> dict[str, int]:
+def apply(flat: dict[str, Array], results: list[tuple[ConfirmTask, dict[str, Any]]], mesh: Array) -> dict[str, int]:
     """Write the confirmation's results into the flat per-cell results; the counts of each kind.
 
     Parameters
@@ -241,6 +246,8 @@ def apply(flat: dict[str, Array], results: list[tuple[ConfirmTask, dict[str, Any
         The map's flat per-cell results, updated in place (``confirmation`` added).
     results : list
         Each task with its :func:`confirm_cell` result.
+    mesh : ndarray
+        The map's interval boundaries.
     """
     from orthosis_cli.savable.transcription import status_code
 
@@ -254,18 +261,8 @@ def apply(flat: dict[str, Array], results: list[tuple[ConfirmTask, dict[str, Any
         flat["outcome"][c] = r["outcome"]
         if r["status"] is not None:
             flat["solver_status"][c] = status_code(r["status"])
-        rep = r["replay"]
-        if rep is not None:
-            flat["replay_defect_deg"][c] = rep.max_defect_deg
-            flat["replay_knee_deg"][c] = rep.max_knee_deg
-            flat["replay_zmp_min_m"][c] = rep.zmp_min_m
-            flat["replay_zmp_max_m"][c] = rep.zmp_max_m
-            flat["replay_speed_deg_s"][c] = rep.max_speed_deg_s
-            flat["open_loop_divergence_s"][c] = rep.open_loop_divergence_s
-        if r["outcome"] == SAVABLE:
-            flat["effort_nm2s"][c] = r["effort"]
-            flat["peak_torque_nm"][c] = r["peak_torque_nm"]
-            flat["x"][c], flat["u"][c] = r["x"], r["u"]
+        if r["solution"] is not None:
+            write_cell(flat, c, r["solution"], r["replay"], r["outcome"] == SAVABLE, mesh)
     return {
         "cells": len(results),
         "starts": sum(len(t.starts) for t, _ in results),

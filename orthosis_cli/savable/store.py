@@ -238,7 +238,7 @@ def run(
                     f"{sum(len(t.starts) for t in todo)} other starts"
                 )
             done = [r for _, r in ordered(_imap(executor, confirm.confirm_cell, todo), len(todo))]
-            confirmation = confirm.apply(flat, list(zip(todo, done, strict=True)))
+            confirmation = confirm.apply(flat, list(zip(todo, done, strict=True)), np.asarray(cfg.mesh))
         outcome = flat["outcome"].reshape(hip.size, nk)
         fr = fractions(outcome)
         with artefacts.write_h5(outp, prov, overwrite) as fh:
