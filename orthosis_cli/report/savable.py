@@ -7,8 +7,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from orthosis_cli.config import parse_yaml
 from orthosis_cli.report import manifest
 from orthosis_cli.report.common import TORQUE_LIMIT_NM, json_of, stood_up, wall_time
 from orthosis_cli.sim.verdict import SavableOutcome
@@ -38,7 +38,7 @@ def section_savable(out: Path) -> list[str]:
     secs = spc.get("solver_seconds_per_cell")
     lim = smap.maps["replay_defect_deg"][savable]
     div = smap.maps["open_loop_divergence_s"][savable]
-    cfg = yaml.safe_load(str(smap.attrs.get("config", ""))) or {}
+    cfg = parse_yaml(str(smap.attrs.get("config", ""))) or {}
     bound = cfg.get("speed_limit_deg_s") if isinstance(cfg, dict) else None
     speed_limit = f"{bound:g} deg/s" if bound is not None else "no bound (speed_limit_deg_s: null)"
     lines = [
