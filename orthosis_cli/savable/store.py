@@ -26,7 +26,7 @@ from orthosis_cli.config import dump_yaml
 from orthosis_cli.control.controllers import Controller
 from orthosis_cli.errors import ArtefactError, ConfigError
 from orthosis_cli.model import Model
-from orthosis_cli.parallel import ordered
+from orthosis_cli.parallel import SerialExecutor, ordered
 from orthosis_cli.savable import confirm
 from orthosis_cli.savable.cells import (
     CELL_DATASETS,
@@ -237,7 +237,8 @@ def run(
                     f"savable: confirming {len(todo)} of {n_inf} infeasible cells from "
                     f"{sum(len(t.starts) for t in todo)} other starts"
                 )
-            done = [r for _, r in ordered(_imap(executor, confirm.confirm_cell, todo), len(todo))]
+            ex = executor if executor is not None else SerialExecutor()
+            done = [r for _, r in ordered(ex.imap_unordered(confirm.confirm_cell, todo), len(todo))]
             confirmation = confirm.apply(flat, list(zip(todo, done, strict=True)), np.asarray(cfg.mesh))
         outcome = flat["outcome"].reshape(hip.size, nk)
         fr = fractions(outcome)
@@ -271,12 +272,6 @@ def run(
         seconds_per_cell=seconds / solved if solved else float("nan"),
         confirmation=confirmation,
     )
-
-
-def _imap(executor: Any, fn: Callable[[Any], Any], items: list[Any]) -> Any:
-    if executor is None:
-        return ((i, fn(item)) for i, item in enumerate(items))
-    return executor.imap_unordered(fn, items)
 
 
 def _create_partial(
