@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -329,6 +330,27 @@ def test_bad_plan_configs_are_refused_naming_the_key(sets: dict[str, Any], key: 
 
 def test_the_shipped_plan_config_is_the_default(paper_dir: Path) -> None:
     assert load(PlanConfig, paper_dir / "plan.yaml") == PlanConfig()
+
+
+@pytest.mark.slow
+def test_tracking_a_plan_that_swings_its_torques_in_the_first_interval_keeps_the_plans_zmp(model: Model) -> None:
+    # knee -7.5, hip -10 deg: its plan (savable's back-off, level 4 of the shipped config) swings the hip
+    # from -17.2 to +17.2 Nm within 10 ms.  On 5 ms knots the tables' speeds missed the collocation's
+    # curve by 5-10 deg/s in the first interval, and the feedback on that error pushed the tracked ZMP
+    # to 110.6 mm, past the 110 mm toe, where the plan's replay reaches 108.8 mm
+    from orthosis_cli.plan import track, trajectory, tvlqr
+
+    shipped = PlanConfig()
+    cfg = from_mapping(PlanConfig, {"margins": [dataclasses.asdict(shipped.margins[3])]})
+    x0 = trajectory.start_state(model, -7.5, -10.0)
+    p, tr = trajectory.plan(model, cfg, x0)
+    g = tvlqr.tvlqr(model, cfg, tr, p.solution)
+    law = TrackingLaw.of(g.t, g.x_ref, g.u_ref, g.K, g.K_upright, cfg.torque_limit_nm)
+    run = track.track(Plant(model, cfg.plant), law, x0, cfg.check.duration_s, cfg.check.dt_s, cfg.thresholds)
+    a = model.params.assumptions
+    assert p.replay.zmp_max_m <= a.support_toe_m  # the plan itself stays inside
+    assert run.stood_up, run.summary()
+    assert run.metrics.zmp_max_m <= p.replay.zmp_max_m + 0.5e-3
 
 
 @pytest.mark.slow

@@ -119,7 +119,7 @@ class TVLQRConfig:
     terminal_Q: Matrix | None = None
     terminal_R: Matrix | None = None
     terminal_friction_mode: str = "viscous"
-    knot_dt_s: float = 0.005
+    knot_dt_s: float = 0.001
     riccati_method: Literal["LSODA", "DOP853", "RK45", "Radau", "BDF"] = "LSODA"
     rtol: float = 1e-10
     atol: float = 1e-10
