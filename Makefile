@@ -474,7 +474,8 @@ soak: $(STAMP)
 # The plan library of the default grid, judged on a sample of the held-out grid (issue 29, docs/plan.md): the
 # savable map of configs/paper/savable.yaml (13 x 33), a plan for each savable start, and on every second knee
 # and every eighth hip point of the held-out grid (12 x 8, no plan's start) the savable map and the library's
-# viability map; prints the fraction of the possible.  About 1.5 h on 2 cores.  Not part of make reproduce.
+# viability map; prints the fraction of the possible.  About 1 h 40 min on 2 cores (the map 47 min, the library
+# 36 min, the sample 17 min, measured apart).  Not part of make reproduce.
 HELD_SAMPLE := --set 'grid.knee_deg=[-29.375,-1.875]' --set 'grid.hip_deg=[-19.375,50.625]' \
   --set grid.knee_points=12 --set grid.hip_points=8
 plan-held-out: $(STAMP)
