@@ -86,10 +86,10 @@ tvlqr:
   terminal_Q: null          # the upright LQR's weights: null = Q and R above
   terminal_R: null
   terminal_friction_mode: viscous   # the upright linearisation's friction, as synthesize's LQR (viscous|smoothed|paper)
-  knot_dt_s: 0.001          # the stored tables' spacing, s (3001 knots over 3 s); linear in t between. A plan's
-                            #   first 5 ms interval swings a torque by up to 25 Nm: 5 ms knots missed the
-                            #   speed's curve within it by 5-10 deg/s, and the feedback on that error pushed
-                            #   the ZMP 1.9 mm further than the plan (docs/plan.md)
+  knot_dt_s: 0.001          # the stored tables' spacing, s (3001 knots over 3 s); linear in t between.
+                            #   A plan's first 5 ms interval can swing a torque by 25 Nm (knee -7.5, hip
+                            #   -10 deg): 5 ms knots missed the speeds' curve within it by 5-10 deg/s, and
+                            #   the feedback on that error pushed the ZMP 1.9 mm past the plan's (docs/plan.md)
   riccati_method: LSODA     # scipy solve_ivp's method for the backward sweep
   rtol: 1.0e-10
   atol: 1.0e-10
