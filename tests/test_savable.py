@@ -52,6 +52,29 @@ def test_the_collocation_dynamics_are_plant_accel_and_model_zmp(model: Model) ->
         assert path[0] == x[1]
 
 
+def test_the_replay_judges_the_zmp_of_each_state_with_the_torque_of_that_instant(model: Model) -> None:
+    # intervals one replay step long: the replay evaluates the ZMP once per interval, at its start, and
+    # then at the end.  Each must be the ZMP of the boundary state with the boundary torque.  With the
+    # torque of the step's midpoint instead (ramps of 2.7 and 4 Nm a millisecond here: 6 mm off) the
+    # knee -30, hip 40 start of the coarse map was unverified, 3.1 mm past the toe; judged this way it is
+    # savable (alone on a 1 x 1 grid)
+    from orthosis_cli.savable.transcription import Solution
+
+    cfg = _cfg()
+    plant = Plant(model, cfg.plant)
+    rng = np.random.default_rng(7)
+    n = 6
+    t = np.arange(n + 1) * cfg.replay.dt_s
+    spread = [0.02, 0.05, 0.05, 0.3, 0.3, 0.3]
+    x = np.tile([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0], (n + 1, 1)) + rng.normal(0, spread, (n + 1, 6))
+    u = np.stack([np.linspace(-8.0, 8.0, n + 1), np.linspace(12.0, -12.0, n + 1)], axis=1)
+    sol = Solution("Solve_Succeeded", 0, 0.0, t, x, u, np.zeros(0), 0.0)
+    rep = replay(model, cfg, sol)
+    zmp = model.zmp(x[:, :3], x[:, 3:], plant.accel(x[:, :3], x[:, 3:], u))
+    assert rep.zmp_min_m == pytest.approx(float(zmp.min()), abs=1e-9)
+    assert rep.zmp_max_m == pytest.approx(float(zmp.max()), abs=1e-9)
+
+
 def test_the_mesh_starts_at_the_first_interval_and_fills_the_horizon() -> None:
     t = _cfg().mesh
     h = np.diff(t)

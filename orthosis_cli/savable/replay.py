@@ -90,10 +90,14 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
         dt = float(h) / int(m)
         crossed = False
         for i in range(int(m)):
+            # the ZMP of the state at the step's start with the torque at that instant: the torque of the
+            # step's midpoint (held for the step) led it by half a step, and where a torque ramps 1-2 Nm a
+            # millisecond on a lightly loaded foot that moved the judged ZMP 3-4 mm past the toe
+            s0 = i / m
+            z = float(kernel.eval_held(X[:1], P[:1], ((1.0 - s0) * sol.u[k] + s0 * sol.u[k + 1])[None, :])[0, _ZMP])
             s = (i + 0.5) / m
             u = (1.0 - s) * sol.u[k] + s * sol.u[k + 1]
             U = np.vstack([u, u])
-            z = float(kernel.eval_held(X[:1], P[:1], U[:1])[0, _ZMP])
             zmin, zmax = min(zmin, z), max(zmax, z)
             X = kernel.step_held(X, P, U, dt)
             knee = max(knee, float(X[0, 1]))
