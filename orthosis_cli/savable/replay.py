@@ -85,6 +85,11 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
     w_max = float(np.abs(sol.x[:, 4:]).max())
     zmin, zmax = math.inf, -math.inf
     defect, speed_defect = 0.0, 0.0
+
+    def torque(k: int, s: float) -> Array:
+        # the torques are linear between the boundaries: fraction s of interval k
+        return (1.0 - s) * sol.u[k] + s * sol.u[k + 1]
+
     for k, (m, h) in enumerate(zip(steps, lengths, strict=True)):
         X = np.vstack([sol.x[k], open_loop])
         dt = float(h) / int(m)
@@ -93,10 +98,8 @@ def replay(model: Model, cfg: SavableConfig, sol: Solution) -> ReplayResult:
             # the ZMP of the state at the step's start with the torque at that instant: the torque of the
             # step's midpoint (held for the step) led it by half a step, and where a torque ramps 1-2 Nm a
             # millisecond on a lightly loaded foot that moved the judged ZMP 3-4 mm past the toe
-            s0 = i / m
-            z = float(kernel.eval_held(X[:1], P[:1], ((1.0 - s0) * sol.u[k] + s0 * sol.u[k + 1])[None, :])[0, _ZMP])
-            s = (i + 0.5) / m
-            u = (1.0 - s) * sol.u[k] + s * sol.u[k + 1]
+            z = float(kernel.eval_held(X[:1], P[:1], torque(k, i / m)[None, :])[0, _ZMP])
+            u = torque(k, (i + 0.5) / m)
             U = np.vstack([u, u])
             zmin, zmax = min(zmin, z), max(zmax, z)
             X = kernel.step_held(X, P, U, dt)
